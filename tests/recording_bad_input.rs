@@ -144,6 +144,30 @@ fn corrupt_c3d_bytes_never_panic() {
 }
 
 #[test]
+fn c3d_with_an_erased_or_foreign_parameter_section_is_an_error() {
+    let bytes = C3dSpec::example().build();
+    // Erased flash reads 0xFF: keep the 4-byte section header (processor type), blank the rest
+    // of the first parameter block. It used to load from the header alone with no angle.
+    let mut erased = bytes.clone();
+    erased[512 + 4..1024].fill(0xff);
+    assert_eq!(
+        load_error("erased.c3d", &erased),
+        ": C3D byte 519, parameter offset to next: -1: records only point forward"
+    );
+    // The same bytes with the POINT group renamed: well formed, but not a file a writer makes.
+    let at = bytes
+        .windows(5)
+        .position(|w| w == b"POINT")
+        .expect("the example has a POINT group");
+    let mut foreign = bytes;
+    foreign[at..at + 5].copy_from_slice(b"PUNKT");
+    assert_eq!(
+        load_error("foreign.c3d", &foreign),
+        ": C3D byte 512, parameter section: no POINT group"
+    );
+}
+
+#[test]
 fn csv_non_numeric_cell_names_line_and_column() {
     let mut text = example_csv();
     text = text.replacen("0.003,33,", "0.003,33,abc", 1);

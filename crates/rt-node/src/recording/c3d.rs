@@ -191,10 +191,24 @@ impl<'a> Parameters<'a> {
                     },
                 ));
             }
-            if next_offset <= 0 {
+            if next_offset == 0 {
                 break; // 0 marks the last parameter
             }
+            if next_offset < 0 {
+                // Records only point forward; a negative offset is damage (0xFFFF in an
+                // erased section), not an end marker.
+                return Err(bytes.error(
+                    offset_pos,
+                    "parameter offset to next",
+                    format!("{next_offset}: records only point forward"),
+                ));
+            }
             pos = offset_pos + next_offset as usize;
+        }
+        if !groups.values().any(|g| g == "POINT") {
+            // Every writer stores the POINT group (USED, SCALE, RATE, DATA_START); without it
+            // the header alone would give frames with unknown labels and scales.
+            return Err(bytes.error(start, "parameter section", "no POINT group"));
         }
         let mut by_name = HashMap::new();
         for (group_id, name, parameter) in pending {
