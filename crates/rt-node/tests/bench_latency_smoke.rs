@@ -59,7 +59,10 @@ fn short_run_reports_every_figure_and_leaves_nothing_behind() {
         .iter()
         .all(|b| b.low_ms.is_finite() && b.high_ms.is_finite()));
     assert!(
-        stdout.contains("| compute per tick (node) | idle |"),
+        stdout.contains(&format!(
+            "| {} | idle |",
+            rt_node::bench::table::PIPELINE_FIGURE
+        )),
         "{stdout}"
     );
 

@@ -167,6 +167,7 @@ impl ProcessReport {
         report.add_counter("ticks", snapshot.ticks);
         report.add_counter("overruns", snapshot.overruns);
         report.add_counter("missed_ticks", snapshot.missed_ticks);
+        report.add_counter("catch_up_ticks", snapshot.catch_up_ticks);
         report.add_counter("publish_errors", snapshot.publish_errors);
         report.add_counter("receive_errors", snapshot.receive_errors);
         report.add_counter("emg_frames", snapshot.emg_frames);

@@ -287,11 +287,18 @@ fn baseline(cpu: i32) -> ProcessReport {
     let mut missed_ticks = 0u64;
     let mut schedule = TickSchedule::new(monotonic_now_ns() + PERIOD_NS, PERIOD_NS);
     let mut ticks = 0u64;
+    let mut catch_up_ticks = 0u64;
     while !shutdown::requested() {
         let scheduled_ns = schedule.scheduled_ns();
+        // The node's rule (rt::tick_loop): an overdue tick has no wake-up to measure.
+        let catching_up = monotonic_now_ns() >= scheduled_ns;
         sleep_until_ns(scheduled_ns);
         let woke_ns = monotonic_now_ns();
-        record(&mut lateness, woke_ns.saturating_sub(scheduled_ns));
+        if catching_up {
+            catch_up_ticks += 1;
+        } else {
+            record(&mut lateness, woke_ns.saturating_sub(scheduled_ns));
+        }
         ticks += 1;
         missed_ticks += schedule.advance(monotonic_now_ns());
     }
@@ -299,6 +306,7 @@ fn baseline(cpu: i32) -> ProcessReport {
     report.add_histogram("lateness_ns", &lateness);
     report.add_counter("ticks", ticks);
     report.add_counter("missed_ticks", missed_ticks);
+    report.add_counter("catch_up_ticks", catch_up_ticks);
     report
 }
 

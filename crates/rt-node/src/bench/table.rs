@@ -18,7 +18,11 @@ const NS_PER_US: f64 = 1e3;
 
 /// The row only the instrumented node reports (filters + activation + model + status logic,
 /// without the loop's receive, publish and notify).
-pub const PIPELINE_FIGURE: &str = "pipeline alone per tick (filters + model)";
+pub const PIPELINE_FIGURE: &str = "compute per tick (pipeline: filters, activation, model)";
+
+/// The loop's own figure: wake-up to the end of publishing, i.e. the compute plus draining two
+/// input queues, loan/send and the event notify (a datagram per listener: syscalls).
+pub const LOOP_WORK_FIGURE: &str = "loop work per tick (inputs, compute, publish, notify)";
 
 fn scaled(q: Option<Quantiles>, divisor: f64) -> Option<Quantiles> {
     q.map(|q| Quantiles {
@@ -70,7 +74,7 @@ pub fn rows(result: &ScenarioResult) -> Vec<Row> {
     let bare_lateness = get(Some(&result.baseline), "lateness_ns");
     vec![
         Row {
-            figure: "compute per tick (node)",
+            figure: LOOP_WORK_FIGURE,
             unit: "µs",
             quantiles: scaled(get(Some(&result.node), "compute_ns"), NS_PER_US),
         },
@@ -144,6 +148,16 @@ pub fn counters(result: &ScenarioResult) -> Vec<(&'static str, Option<f64>)> {
         (
             "bare loop missed ticks per 100 000 ticks",
             bare("missed_ticks")
+                .zip(bare("ticks"))
+                .map(|(m, t)| per_100k(m, t)),
+        ),
+        (
+            "node catch-up ticks (overdue, run without sleeping) per 100 000 ticks",
+            per_tick("catch_up_ticks"),
+        ),
+        (
+            "bare loop catch-up ticks per 100 000 ticks",
+            bare("catch_up_ticks")
                 .zip(bare("ticks"))
                 .map(|(m, t)| per_100k(m, t)),
         ),
@@ -227,9 +241,10 @@ fn mode(result: &ScenarioResult) -> &'static str {
 /// One line per scenario: the figures that change with channels, rate and subscribers.
 pub fn render_scaling(results: &[ScenarioResult]) -> String {
     let mut out = String::from(
-        "| scenario | mode | compute p50 / p99 µs | node lateness p99 µs | ratio to bare p99 | \
-         tick → controller p50 / p99 µs | EMG age p50 µs | overruns / missed per 100k |\n\
-         |---|---|---|---|---|---|---|---|\n",
+        "| scenario | mode | compute p50 / p99 µs | loop work p50 / p99 µs | node lateness p99 µs | \
+         ratio to bare p99 | tick → controller p50 / p99 µs | EMG age p50 µs | \
+         overruns / missed per 100k |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         let rows = rows(r);
@@ -237,9 +252,11 @@ pub fn render_scaling(results: &[ScenarioResult]) -> String {
         let counters = counters(r);
         let _ = writeln!(
             out,
-            "| {} | {} | {} / {} | {} | {} | {} / {} | {} | {} / {} |",
+            "| {} | {} | {} / {} | {} / {} | {} | {} | {} / {} | {} | {} / {} |",
             r.scenario.label,
             mode(r),
+            cell(q(1).map(|q| q.p50)),
+            cell(q(1).map(|q| q.p99)),
             cell(q(0).map(|q| q.p50)),
             cell(q(0).map(|q| q.p99)),
             cell(q(2).map(|q| q.p99)),

@@ -87,6 +87,9 @@ pub struct LoopStats {
     pub overruns: AtomicU64,
     /// Ticks skipped after a stall of more than one period.
     pub missed_ticks: AtomicU64,
+    /// Ticks already overdue when their turn came (after a stall), run at once without
+    /// sleeping; they have no wake-up, so `wakeup_latency` leaves them out.
+    pub catch_up_ticks: AtomicU64,
     /// Publishes that failed (loan, send or notify); the loop goes on.
     pub publish_errors: AtomicU64,
     /// Input receives that stopped on an error.
@@ -95,7 +98,8 @@ pub struct LoopStats {
     pub emg_frames: AtomicU64,
     /// JointStates received.
     pub joint_states: AtomicU64,
-    /// Wake-up latency: actual wake-up minus scheduled time, ns.
+    /// Wake-up latency: actual wake-up minus scheduled time, ns, of every tick the loop slept
+    /// for (not the catch-up ticks: one stall counts once, as in a cyclictest-style loop).
     pub wakeup_latency: NanosHistogram,
     /// Work per tick: wake-up to the end of publishing, ns.
     pub compute_time: NanosHistogram,
@@ -107,6 +111,7 @@ pub struct LoopStatsSnapshot {
     pub ticks: u64,
     pub overruns: u64,
     pub missed_ticks: u64,
+    pub catch_up_ticks: u64,
     pub publish_errors: u64,
     pub receive_errors: u64,
     pub emg_frames: u64,
@@ -129,6 +134,7 @@ impl LoopStats {
             ticks: load(&self.ticks),
             overruns: load(&self.overruns),
             missed_ticks: load(&self.missed_ticks),
+            catch_up_ticks: load(&self.catch_up_ticks),
             publish_errors: load(&self.publish_errors),
             receive_errors: load(&self.receive_errors),
             emg_frames: load(&self.emg_frames),

@@ -267,14 +267,19 @@ fn run_ticks<P: TickPipeline>(
     // Relaxed atomic load: no lock, no fence needed for a stop request.
     while !stop.load(Ordering::Relaxed) && config.max_ticks.is_none_or(|max| seq < max) {
         let scheduled_ns = schedule.scheduled_ns();
+        // vDSO clock read: no syscall, no lock.
+        let catching_up = monotonic_now_ns() >= scheduled_ns;
         // The one intended blocking call: clock_nanosleep to the tick's absolute start time.
         sleep_until_ns(scheduled_ns);
-        // vDSO clock read: no syscall, no lock.
         let woke_ns = monotonic_now_ns();
-        // Atomic buckets: no lock, no allocation.
-        stats
-            .wakeup_latency
-            .record(woke_ns.saturating_sub(scheduled_ns));
+        // Atomic buckets and counters: no lock, no allocation.
+        if catching_up {
+            stats.catch_up_ticks.fetch_add(1, Ordering::Relaxed);
+        } else {
+            stats
+                .wakeup_latency
+                .record(woke_ns.saturating_sub(scheduled_ns));
+        }
 
         // Lock-free shared-memory queues read in place; the pipeline's callback must itself be
         // allocation-free (TickPipeline contract).
