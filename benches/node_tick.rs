@@ -4,7 +4,14 @@
 //! "compute per tick" of issue 5 (target ≤ 2 µs); `rt-node bench-latency` measures the same
 //! callbacks inside the running loop, where the machine's noise adds to it.
 //!
+//! Two rows: `hot`, ticks back to back (caches and branch predictors warm), and
+//! `after_sleep`, each tick timed after a 0.9 ms sleep as in the real loop, where the core may
+//! have run something else or idled meanwhile; the gap between them is what the real loop
+//! pays for waking up.
+//!
 //! Run: `cargo bench --bench node_tick`.
+
+use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rt_node::config::Config;
@@ -74,13 +81,13 @@ impl Feeder {
     }
 }
 
-fn bench_node_tick(c: &mut Criterion) {
+/// A node past its warm-up, so the timed ticks are the ones a controller uses.
+fn warm_node() -> (NodePipeline, Feeder) {
     let config = Config::default();
     let mut node =
         NodePipeline::new(Pipeline::new(&config, f64::from(RATE_HZ)).expect("default config"));
     let mut feeder = Feeder::new();
     let mut out = TorqueSample::default();
-    // Past the warm-up, so the timed ticks are the ones a controller uses.
     for _ in 0..500 {
         feeder.step(&mut node, &mut out);
     }
@@ -90,10 +97,29 @@ fn bench_node_tick(c: &mut Criterion) {
         "the timed ticks must be VALID ones, status {:#x}",
         out.status
     );
-    c.bench_function("node_tick/arm26_compliant_6ch_2khz", |b| {
+    (node, feeder)
+}
+
+fn bench_node_tick(c: &mut Criterion) {
+    let (mut node, mut feeder) = warm_node();
+    let mut out = TorqueSample::default();
+    c.bench_function("node_tick/hot", |b| {
         b.iter(|| {
             feeder.step(&mut node, &mut out);
             black_box(out.torque_nm)
+        })
+    });
+    c.bench_function("node_tick/after_sleep", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                std::thread::sleep(Duration::from_micros(900));
+                let start = Instant::now();
+                feeder.step(&mut node, &mut out);
+                total += start.elapsed();
+            }
+            black_box(out.torque_nm);
+            total
         })
     });
 }
