@@ -133,6 +133,7 @@ pub fn counters(result: &ScenarioResult) -> Vec<(&'static str, Option<f64>)> {
     let ticks = node("ticks");
     let per_tick = |name: &str| Some(per_100k(node(name)?, ticks?));
     let bare = |name: &str| result.baseline.counters.get(name).copied();
+    let bare_per_tick = |name: &str| Some(per_100k(bare(name)?, bare("ticks")?));
     let lost: Option<u64> = result
         .subscribers
         .iter()
@@ -147,9 +148,7 @@ pub fn counters(result: &ScenarioResult) -> Vec<(&'static str, Option<f64>)> {
         ),
         (
             "bare loop missed ticks per 100 000 ticks",
-            bare("missed_ticks")
-                .zip(bare("ticks"))
-                .map(|(m, t)| per_100k(m, t)),
+            bare_per_tick("missed_ticks"),
         ),
         (
             "node catch-up ticks (overdue, run without sleeping) per 100 000 ticks",
@@ -157,9 +156,7 @@ pub fn counters(result: &ScenarioResult) -> Vec<(&'static str, Option<f64>)> {
         ),
         (
             "bare loop catch-up ticks per 100 000 ticks",
-            bare("catch_up_ticks")
-                .zip(bare("ticks"))
-                .map(|(m, t)| per_100k(m, t)),
+            bare_per_tick("catch_up_ticks"),
         ),
         (
             "samples lost by subscribers per 100 000 ticks",
