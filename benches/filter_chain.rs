@@ -2,11 +2,15 @@
 //! envelope, MVC normalisation) for 6 and 16 channels, f32 and f64, at 2 kHz. Frames of 32
 //! samples arrive sample-major, as in `EmgFrame`. Target: ≤ 3 ns per channel-sample.
 //!
+//! Two rows per case: `channel_chain` runs one `ChannelChain` per channel (the biquad-based
+//! reference), `bank` one `ChainBank` for all channels (several channels per SIMD
+//! instruction, bit-equal to the former).
+//!
 //! Run: `cargo bench --bench filter_chain`. Criterion reports time per frame of 32 samples ×
 //! N channels; the throughput line gives channel-samples per second.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use emg_filter::{ChainConfig, ChannelChain, Sample};
+use emg_filter::{ChainBank, ChainConfig, ChannelChain, Sample};
 
 const FS_HZ: f64 = 2000.0;
 const FRAME: usize = 32;
@@ -28,7 +32,7 @@ fn bench_type<T: Sample>(c: &mut Criterion, type_name: &str) {
         let samples = frame::<T>(channels);
         group.throughput(Throughput::Elements((FRAME * channels) as u64));
         group.bench_with_input(
-            BenchmarkId::from_parameter(channels),
+            BenchmarkId::new("channel_chain", channels),
             &samples,
             |b, samples| {
                 b.iter(|| {
@@ -36,6 +40,23 @@ fn bench_type<T: Sample>(c: &mut Criterion, type_name: &str) {
                     for row in samples.chunks_exact(channels) {
                         for (chain, &x) in chains.iter_mut().zip(row) {
                             sum = sum + chain.process(x).excitation;
+                        }
+                    }
+                    black_box(sum)
+                })
+            },
+        );
+        let mut bank = ChainBank::<T>::new(&config, FS_HZ, channels).unwrap();
+        group.bench_with_input(
+            BenchmarkId::new("bank", channels),
+            &samples,
+            |b, samples| {
+                b.iter(|| {
+                    let mut sum = T::zero();
+                    for row in samples.chunks_exact(channels) {
+                        bank.process(row);
+                        for &u in bank.excitations() {
+                            sum = sum + u;
                         }
                     }
                     black_box(sum)

@@ -20,8 +20,8 @@
 
 use core::fmt;
 
-use crate::butterworth::{butter, Band, DesignError};
-use crate::faults::{FaultConfig, FaultConfigError, FaultDetector, FaultFlags};
+use crate::butterworth::{butter, Band, DesignError, Sos};
+use crate::faults::{FaultConfig, FaultConfigError, FaultDetector, FaultFlags, FaultThresholds};
 use crate::mvc::{MvcError, MvcNormalizer};
 use crate::sample::Sample;
 use crate::sos_filter::SosFilter;
@@ -175,37 +175,44 @@ pub struct ChannelChain<T: Sample> {
     normalizer: Option<MvcNormalizer<T>>,
 }
 
-impl<T: Sample> ChannelChain<T> {
-    /// Designs every filter of `config` for a stream at `fs_hz`; zero state.
-    ///
-    /// # Errors
-    ///
-    /// [`ChainError`] naming the stage whose settings are invalid at this rate.
-    pub fn new(config: &ChainConfig, fs_hz: f64) -> Result<Self, ChainError> {
+/// Every filter and threshold of a [`ChainConfig`] at one sample rate: what [`ChannelChain`] and
+/// [`ChainBank`](crate::ChainBank) are built from, so that both run the same coefficients.
+pub(crate) struct ChainDesign<T: Sample> {
+    pub(crate) bandpass: Sos,
+    pub(crate) envelope: Sos,
+    pub(crate) normalizer: Option<MvcNormalizer<T>>,
+    pub(crate) faults: FaultThresholds<T>,
+}
+
+impl<T: Sample> ChainDesign<T> {
+    /// Designs every stage of `config` at `fs_hz`, handing each mains band-stop to `notch` in
+    /// the order a sample passes them.
+    pub(crate) fn new(
+        config: &ChainConfig,
+        fs_hz: f64,
+        mut notch: impl FnMut(&Sos),
+    ) -> Result<Self, ChainError> {
         let design = |spec: &FilterSpec| butter(spec.order, spec.band, fs_hz);
-        let bandpass = SosFilter::new(&design(&config.bandpass).map_err(ChainError::Bandpass)?);
-        let envelope = SosFilter::new(&design(&config.envelope).map_err(ChainError::Envelope)?);
-        let mut notches = [SosFilter::passthrough(); MAX_NOTCH_HARMONICS];
-        let mut notch_count = 0;
-        if let Some(notch) = &config.notch {
-            if notch.harmonics == 0 || usize::from(notch.harmonics) > MAX_NOTCH_HARMONICS {
+        let bandpass = design(&config.bandpass).map_err(ChainError::Bandpass)?;
+        let envelope = design(&config.envelope).map_err(ChainError::Envelope)?;
+        if let Some(settings) = &config.notch {
+            if settings.harmonics == 0 || usize::from(settings.harmonics) > MAX_NOTCH_HARMONICS {
                 return Err(ChainError::NotchHarmonics {
-                    harmonics: notch.harmonics,
+                    harmonics: settings.harmonics,
                 });
             }
-            for harmonic in 1..=notch.harmonics {
-                let centre_hz = f64::from(harmonic) * notch.mains_hz;
+            for harmonic in 1..=settings.harmonics {
+                let centre_hz = f64::from(harmonic) * settings.mains_hz;
                 let band = Band::Bandstop {
-                    low_hz: centre_hz - notch.width_hz / 2.0,
-                    high_hz: centre_hz + notch.width_hz / 2.0,
+                    low_hz: centre_hz - settings.width_hz / 2.0,
+                    high_hz: centre_hz + settings.width_hz / 2.0,
                 };
-                if harmonic > 1 && centre_hz + notch.width_hz / 2.0 >= fs_hz / 2.0 {
+                if harmonic > 1 && centre_hz + settings.width_hz / 2.0 >= fs_hz / 2.0 {
                     break;
                 }
-                let sos = butter(notch.order, band, fs_hz)
+                let sos = butter(settings.order, band, fs_hz)
                     .map_err(|error| ChainError::Notch { harmonic, error })?;
-                notches[notch_count] = SosFilter::new(&sos);
-                notch_count += 1;
+                notch(&sos);
             }
         }
         let normalizer = config
@@ -213,14 +220,36 @@ impl<T: Sample> ChannelChain<T> {
             .map(MvcNormalizer::new)
             .transpose()
             .map_err(ChainError::Mvc)?;
-        let detector = FaultDetector::new(&config.faults, fs_hz).map_err(ChainError::Faults)?;
+        let faults = FaultThresholds::new(&config.faults, fs_hz).map_err(ChainError::Faults)?;
         Ok(Self {
-            detector,
             bandpass,
-            notches,
-            notch_count,
             envelope,
             normalizer,
+            faults,
+        })
+    }
+}
+
+impl<T: Sample> ChannelChain<T> {
+    /// Designs every filter of `config` for a stream at `fs_hz`; zero state.
+    ///
+    /// # Errors
+    ///
+    /// [`ChainError`] naming the stage whose settings are invalid at this rate.
+    pub fn new(config: &ChainConfig, fs_hz: f64) -> Result<Self, ChainError> {
+        let mut notches = [SosFilter::passthrough(); MAX_NOTCH_HARMONICS];
+        let mut notch_count = 0;
+        let design = ChainDesign::new(config, fs_hz, |sos| {
+            notches[notch_count] = SosFilter::new(sos);
+            notch_count += 1;
+        })?;
+        Ok(Self {
+            detector: FaultDetector::with_thresholds(design.faults),
+            bandpass: SosFilter::new(&design.bandpass),
+            notches,
+            notch_count,
+            envelope: SosFilter::new(&design.envelope),
+            normalizer: design.normalizer,
         })
     }
 

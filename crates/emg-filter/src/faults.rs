@@ -159,34 +159,22 @@ impl HeldFlag {
     }
 }
 
-/// Per-channel detector: [`check`](Self::check) returns the sample to filter and the flags.
-///
-/// Flat line uses the current run of samples whose peak-to-peak stays below the bound: a sample
-/// that widens the run's range beyond it starts a new run. O(1) state, no buffer.
+/// The detector's thresholds at one sample rate, times converted to whole samples. Shared by
+/// [`FaultDetector`] and the multi-channel [`ChainBank`](crate::ChainBank), so both judge a
+/// sample alike.
 #[derive(Clone, Copy, Debug)]
-pub struct FaultDetector<T: Sample> {
-    rail: T,
-    saturation_samples: u32,
-    flat_ptp: T,
-    flat_window: u32,
-    hold: u32,
-    saturation_run: u32,
-    flat_run: u32,
-    flat_min: T,
-    flat_max: T,
-    non_finite: HeldFlag,
-    saturated: HeldFlag,
-    flat: HeldFlag,
+pub(crate) struct FaultThresholds<T: Sample> {
+    /// |x| ≥ rail is at the rail; +∞ when no rail is configured.
+    pub(crate) rail: T,
+    pub(crate) saturation_samples: u32,
+    pub(crate) flat_ptp: T,
+    pub(crate) flat_window: u32,
+    pub(crate) hold: u32,
 }
 
-impl<T: Sample> FaultDetector<T> {
-    /// A detector for a stream at `fs_hz`.
-    ///
-    /// # Errors
-    ///
-    /// [`FaultConfigError`] for a non-positive rail, zero saturation samples, a negative flat
-    /// threshold, a flat window under 2 samples or a negative hold time.
-    pub fn new(config: &FaultConfig, fs_hz: f64) -> Result<Self, FaultConfigError> {
+impl<T: Sample> FaultThresholds<T> {
+    /// Validates `config` and converts its times to samples at `fs_hz`.
+    pub(crate) fn new(config: &FaultConfig, fs_hz: f64) -> Result<Self, FaultConfigError> {
         let rail = match config.rail_v {
             None => T::infinity(),
             Some(r) if r.is_finite() && r > 0.0 => T::from_f64(r),
@@ -214,6 +202,41 @@ impl<T: Sample> FaultDetector<T> {
             flat_ptp: T::from_f64(config.flat_ptp_v),
             flat_window: samples(config.flat_window_s, 2.0)?,
             hold: samples(config.hold_s, 0.0)?,
+        })
+    }
+}
+
+/// Per-channel detector: [`check`](Self::check) returns the sample to filter and the flags.
+///
+/// Flat line uses the current run of samples whose peak-to-peak stays below the bound: a sample
+/// that widens the run's range beyond it starts a new run. O(1) state, no buffer.
+#[derive(Clone, Copy, Debug)]
+pub struct FaultDetector<T: Sample> {
+    thresholds: FaultThresholds<T>,
+    saturation_run: u32,
+    flat_run: u32,
+    flat_min: T,
+    flat_max: T,
+    non_finite: HeldFlag,
+    saturated: HeldFlag,
+    flat: HeldFlag,
+}
+
+impl<T: Sample> FaultDetector<T> {
+    /// A detector for a stream at `fs_hz`.
+    ///
+    /// # Errors
+    ///
+    /// [`FaultConfigError`] for a non-positive rail, zero saturation samples, a negative flat
+    /// threshold, a flat window under 2 samples or a negative hold time.
+    pub fn new(config: &FaultConfig, fs_hz: f64) -> Result<Self, FaultConfigError> {
+        FaultThresholds::new(config, fs_hz).map(Self::with_thresholds)
+    }
+
+    /// A detector with validated thresholds, in its initial state.
+    pub(crate) fn with_thresholds(thresholds: FaultThresholds<T>) -> Self {
+        Self {
+            thresholds,
             saturation_run: 0,
             flat_run: 0,
             flat_min: T::zero(),
@@ -221,21 +244,22 @@ impl<T: Sample> FaultDetector<T> {
             non_finite: HeldFlag { remaining: 0 },
             saturated: HeldFlag { remaining: 0 },
             flat: HeldFlag { remaining: 0 },
-        })
+        }
     }
 
     /// Checks one raw sample: returns the value to filter (0 for NaN/Inf, else `x`) and the
     /// flags now set. A non-finite sample leaves the saturation and flat trackers unchanged.
     #[inline]
     pub fn check(&mut self, x: T) -> (T, FaultFlags) {
+        let t = self.thresholds;
         let finite = x.is_finite();
         let mut flags = FaultFlags::NONE;
-        if self.non_finite.update(!finite, self.hold) {
+        if self.non_finite.update(!finite, t.hold) {
             flags |= FaultFlags::NON_FINITE;
         }
         let clean = if finite { x } else { T::zero() };
         if finite {
-            self.saturation_run = if x.abs() >= self.rail {
+            self.saturation_run = if x.abs() >= t.rail {
                 self.saturation_run.saturating_add(1)
             } else {
                 0
@@ -243,7 +267,7 @@ impl<T: Sample> FaultDetector<T> {
             // Plain comparisons: x is finite here, so NaN-aware `min`/`max` would only cost.
             let lo = if x < self.flat_min { x } else { self.flat_min };
             let hi = if x > self.flat_max { x } else { self.flat_max };
-            if self.flat_run > 0 && hi - lo <= self.flat_ptp {
+            if self.flat_run > 0 && hi - lo <= t.flat_ptp {
                 self.flat_min = lo;
                 self.flat_max = hi;
                 self.flat_run = self.flat_run.saturating_add(1);
@@ -255,17 +279,123 @@ impl<T: Sample> FaultDetector<T> {
         }
         if self
             .saturated
-            .update(self.saturation_run >= self.saturation_samples, self.hold)
+            .update(self.saturation_run >= t.saturation_samples, t.hold)
         {
             flags |= FaultFlags::SATURATED;
         }
-        if self
-            .flat
-            .update(self.flat_run >= self.flat_window, self.hold)
-        {
+        if self.flat.update(self.flat_run >= t.flat_window, t.hold) {
             flags |= FaultFlags::FLAT;
         }
         (clean, flags)
+    }
+}
+
+/// The detectors of `L` channels side by side, structure-of-arrays, for
+/// [`ChainBank`](crate::ChainBank).
+///
+/// Nearly every sample of a connected electrode can neither raise nor hold a flag: it is
+/// finite, below the rail and starts a new flat run, while no flag is held and no saturation
+/// run is counting. When that holds for every lane, the sample takes a fast path of a few
+/// vector compares. Any other sample runs [`FaultDetector::check`] lane by lane on the same
+/// state, so the flags are the detector's by construction.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub(crate) struct FaultLanes<T: Sample, const L: usize> {
+    flat_min: [T; L],
+    flat_max: [T; L],
+    flat_run: [u32; L],
+    saturation_run: [u32; L],
+    non_finite_left: [u32; L],
+    saturated_left: [u32; L],
+    flat_left: [u32; L],
+    /// No lane holds a flag or counts a saturation run.
+    settled: bool,
+}
+
+impl<T: Sample, const L: usize> FaultLanes<T, L> {
+    /// Every lane in the state of a new [`FaultDetector`].
+    pub(crate) fn new() -> Self {
+        Self {
+            flat_min: [T::zero(); L],
+            flat_max: [T::zero(); L],
+            flat_run: [0; L],
+            saturation_run: [0; L],
+            non_finite_left: [0; L],
+            saturated_left: [0; L],
+            flat_left: [0; L],
+            settled: true,
+        }
+    }
+
+    /// [`FaultDetector::check`] in every lane: replaces non-finite samples of `x` by 0 and
+    /// writes each lane's flags to `flags`.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // one index over the lane arrays reads best
+    pub(crate) fn check(
+        &mut self,
+        t: &FaultThresholds<T>,
+        x: &mut [T; L],
+        flags: &mut [FaultFlags; L],
+    ) {
+        // Quiet lane: finite and below the rail (`rail` is +∞ without one, so this is one
+        // compare), and widening the flat range beyond the bound, i.e. starting a new run
+        // (conservative before the first sample, whose run would start anyway).
+        let mut quiet = self.settled;
+        for l in 0..L {
+            let v = x[l];
+            let lo = if v < self.flat_min[l] {
+                v
+            } else {
+                self.flat_min[l]
+            };
+            let hi = if v > self.flat_max[l] {
+                v
+            } else {
+                self.flat_max[l]
+            };
+            quiet &= (v.abs() < t.rail) & (hi - lo > t.flat_ptp);
+        }
+        if quiet {
+            // What `check` does for such a sample: a new flat run of 1 at [v, v]; the
+            // saturation run stays 0 and no flag is raised or held.
+            self.flat_min = *x;
+            self.flat_max = *x;
+            self.flat_run = [1; L];
+            *flags = [FaultFlags::NONE; L];
+            return;
+        }
+        let mut settled = true;
+        for l in 0..L {
+            let mut detector = FaultDetector {
+                thresholds: *t,
+                saturation_run: self.saturation_run[l],
+                flat_run: self.flat_run[l],
+                flat_min: self.flat_min[l],
+                flat_max: self.flat_max[l],
+                non_finite: HeldFlag {
+                    remaining: self.non_finite_left[l],
+                },
+                saturated: HeldFlag {
+                    remaining: self.saturated_left[l],
+                },
+                flat: HeldFlag {
+                    remaining: self.flat_left[l],
+                },
+            };
+            (x[l], flags[l]) = detector.check(x[l]);
+            self.saturation_run[l] = detector.saturation_run;
+            self.flat_run[l] = detector.flat_run;
+            self.flat_min[l] = detector.flat_min;
+            self.flat_max[l] = detector.flat_max;
+            self.non_finite_left[l] = detector.non_finite.remaining;
+            self.saturated_left[l] = detector.saturated.remaining;
+            self.flat_left[l] = detector.flat.remaining;
+            settled &= detector.saturation_run == 0
+                && detector.non_finite.remaining == 0
+                && detector.saturated.remaining == 0
+                && detector.flat.remaining == 0;
+        }
+        self.settled = settled;
     }
 }
 

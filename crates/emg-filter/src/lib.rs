@@ -5,7 +5,9 @@
 //! Per channel, at the EMG rate: [`ChannelChain`] = [`FaultDetector`] → band-pass → optional
 //! mains notch → |·| → envelope low-pass → [`MvcNormalizer`] (see [`chain`]). Filters are
 //! Butterworth designs from [`butter`], equal to scipy's `butter(..., output='sos')`, run as
-//! biquad `DirectForm2Transposed` cascades ([`SosFilter`]).
+//! biquad `DirectForm2Transposed` cascades ([`SosFilter`]). [`ChainBank`] runs the same chain
+//! for every channel of a stream at once, several channels per SIMD instruction, bit for bit
+//! equal to one [`ChannelChain`] per channel (see [`bank`]).
 //!
 //! At the 1 kHz model tick: [`TickClock`] says which samples tick k uses (those with
 //! time ≤ k ms), and [`Activation`] maps excitation to activation (paper eq. 4, OpenSim
@@ -38,6 +40,7 @@
 #![warn(missing_docs)]
 
 pub mod activation;
+pub mod bank;
 pub mod butterworth;
 pub mod chain;
 pub mod faults;
@@ -50,6 +53,7 @@ pub use activation::{
     paper_eq4, Activation, ActivationConfig, ActivationError, FirstOrderActivation,
     FirstOrderParams, LloydBesierActivation, LloydBesierParams, MAX_DELAY_TICKS, TICK_S,
 };
+pub use bank::{BankError, ChainBank, LANES, MAX_BANK_CHANNELS};
 pub use butterworth::{butter, Band, DesignError, Sos, MAX_ORDER, MAX_SECTIONS};
 pub use chain::{
     ChainConfig, ChainError, ChannelChain, FilterSpec, NotchConfig, StageOutput,
@@ -64,7 +68,8 @@ pub use sos_filter::SosFilter;
 /// Everything a node needs: `use emg_filter::prelude::*;`.
 pub mod prelude {
     pub use crate::{
-        butter, Activation, ActivationConfig, Band, ChainConfig, ChannelChain, FaultConfig,
-        FaultFlags, FilterSpec, MvcNormalizer, NotchConfig, Sample, StageOutput, TickClock,
+        butter, Activation, ActivationConfig, Band, ChainBank, ChainConfig, ChannelChain,
+        FaultConfig, FaultFlags, FilterSpec, MvcNormalizer, NotchConfig, Sample, StageOutput,
+        TickClock,
     };
 }

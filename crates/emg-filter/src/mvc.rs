@@ -72,10 +72,18 @@ impl<T: Sample> MvcNormalizer<T> {
         }
     }
 
-    /// `u = clip(envelope / MVC, 0, 1)`.
+    /// `u = clip(envelope / MVC, 0, 1)`; NaN gives 0.
     #[inline]
     pub fn normalize(&self, envelope: T) -> T {
-        (envelope * self.inverse_mvc).max(T::zero()).min(T::one())
+        // Plain comparisons rather than `max`/`min` (same result, NaN → 0 included): they
+        // compile to one SIMD compare each across the lanes of a `ChainBank`.
+        let u = envelope * self.inverse_mvc;
+        let at_most_one = if u < T::one() { u } else { T::one() };
+        if u > T::zero() {
+            at_most_one
+        } else {
+            T::zero()
+        }
     }
 }
 
@@ -173,6 +181,8 @@ mod tests {
         assert_eq!(sut.normalize(0.25e-3), 0.5);
         assert_eq!(sut.normalize(1e-3), 1.0);
         assert_eq!(sut.normalize(-1e-6), 0.0);
+        assert_eq!(sut.normalize(f64::NAN), 0.0);
+        assert_eq!(sut.normalize(f64::INFINITY), 1.0);
         assert_eq!(
             MvcNormalizer::<f32>::new(0.0),
             Err(MvcError::NotPositive { mvc_v: 0.0 })

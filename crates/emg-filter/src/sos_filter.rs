@@ -22,15 +22,7 @@ impl<T: Sample> SosFilter<T> {
     pub fn new(sos: &Sos) -> Self {
         let mut sections = [DirectForm2Transposed::new(identity()); MAX_SECTIONS];
         for (df2t, row) in sections.iter_mut().zip(sos.sections()) {
-            // scipy normalises every row to a0 = 1; divide anyway so any Sos is honoured.
-            let a0 = row[3];
-            *df2t = DirectForm2Transposed::new(Coefficients {
-                b0: T::from_f64(row[0] / a0),
-                b1: T::from_f64(row[1] / a0),
-                b2: T::from_f64(row[2] / a0),
-                a1: T::from_f64(row[4] / a0),
-                a2: T::from_f64(row[5] / a0),
-            });
+            *df2t = DirectForm2Transposed::new(section_coefficients(row));
         }
         Self {
             sections,
@@ -59,6 +51,20 @@ impl<T: Sample> SosFilter<T> {
         for section in &mut self.sections[..self.len] {
             section.reset_state();
         }
+    }
+}
+
+/// The coefficients of one `[b0, b1, b2, a0, a1, a2]` row, rounded to `T`: the one rounding
+/// both [`SosFilter`] and [`ChainBank`](crate::ChainBank) use.
+pub(crate) fn section_coefficients<T: Sample>(row: &[f64; 6]) -> Coefficients<T> {
+    // scipy normalises every row to a0 = 1; divide anyway so any Sos is honoured.
+    let a0 = row[3];
+    Coefficients {
+        b0: T::from_f64(row[0] / a0),
+        b1: T::from_f64(row[1] / a0),
+        b2: T::from_f64(row[2] / a0),
+        a1: T::from_f64(row[4] / a0),
+        a2: T::from_f64(row[5] / a0),
     }
 }
 

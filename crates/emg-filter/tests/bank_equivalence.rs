@@ -1,0 +1,174 @@
+//! `ChainBank` is bit for bit one `ChannelChain` per channel: every envelope, excitation and
+//! fault flag of every sample is identical (compared as bits, no tolerance), in f32 and f64,
+//! for 1, 6 and 16 channels, with and without a mains notch, through NaN/Inf bursts, rail
+//! saturation, a flat line and missing channels.
+
+use emg_filter::{
+    ChainBank, ChainConfig, ChannelChain, FaultConfig, FaultFlags, NotchConfig, Sample,
+};
+
+const FS_HZ: f64 = 2000.0;
+const SAMPLES: usize = 6000;
+const RAIL_V: f64 = 5e-3;
+
+/// Deterministic noise in [-1, 1) (xorshift64*), one stream per channel.
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let bits = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+        bits as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// Raw volts of channel `c` at sample `n`: ~100 µV noise with, at times shifted per channel,
+/// a NaN/Inf burst, a stretch at the rail (and one that falls short of the saturation run),
+/// a flat line with sub-µV wiggle long enough to be flagged, and a 1 V spike.
+fn raw_v(c: usize, n: usize, noise: &mut Noise) -> f64 {
+    let live = 1e-4 * noise.next() * (1.0 + 0.5 * (n as f64 * 0.003).sin());
+    let shifted = |start: usize, step: usize| n.wrapping_sub(start + step * c);
+    match (
+        shifted(300, 37),
+        shifted(1000, 11),
+        shifted(1500, 7),
+        shifted(2000, 13),
+    ) {
+        (0..=3, _, _, _) => f64::NAN,
+        (4, _, _, _) => f64::INFINITY,
+        (5, _, _, _) => f64::NEG_INFINITY,
+        (_, k @ 0..=19, _, _) => RAIL_V * 1.2 * if k % 2 == 0 { 1.0 } else { -1.0 },
+        (_, _, k @ 0..=3, _) => RAIL_V * if k % 2 == 0 { 1.0 } else { -1.0 },
+        (_, _, _, k @ 0..=449) => 2e-3 + 0.3e-6 * (k % 3) as f64,
+        _ if n == 4000 + 29 * c => 1.0,
+        _ => live,
+    }
+}
+
+fn configs() -> [ChainConfig; 2] {
+    let faults = FaultConfig {
+        rail_v: Some(RAIL_V),
+        ..FaultConfig::default()
+    };
+    [
+        ChainConfig {
+            mvc_v: Some(0.2e-3),
+            faults,
+            ..ChainConfig::default()
+        },
+        ChainConfig {
+            notch: Some(NotchConfig {
+                harmonics: 4,
+                ..NotchConfig::default()
+            }),
+            mvc_v: None,
+            faults: FaultConfig {
+                hold_s: 0.01,
+                ..faults
+            },
+            ..ChainConfig::default()
+        },
+    ]
+}
+
+/// The bits of a sample, widened: f32 → f64 is exact, so distinct f32 stay distinct.
+fn bits<T: Sample>(x: T) -> u64 {
+    x.to_f64().to_bits()
+}
+
+/// Runs the signal through a bank and through one chain per channel; from sample
+/// `short_from` on, the bank is given one value fewer (the last channel goes missing) and
+/// that channel's chain gets NaN. Returns how many channel-samples raised each flag.
+fn assert_bank_matches<T: Sample>(
+    config: &ChainConfig,
+    channels: usize,
+    short_from: usize,
+) -> [usize; 3] {
+    let mut bank = ChainBank::<T>::new(config, FS_HZ, channels).unwrap();
+    let mut chains = vec![ChannelChain::<T>::new(config, FS_HZ).unwrap(); channels];
+    let mut noise: Vec<Noise> = (0..channels)
+        .map(|c| Noise(0x9e37_79b9 + c as u64))
+        .collect();
+    let mut flagged = [0; 3];
+    let mut raw = vec![T::zero(); channels];
+    for n in 0..SAMPLES {
+        for (c, (x, noise)) in raw.iter_mut().zip(&mut noise).enumerate() {
+            *x = T::from_f64(raw_v(c, n, noise));
+        }
+        let given = if n >= short_from {
+            channels - 1
+        } else {
+            channels
+        };
+        bank.process(&raw[..given]);
+        for (c, chain) in chains.iter_mut().enumerate() {
+            let x = if c < given { raw[c] } else { T::nan() };
+            let expected = chain.process(x);
+            let faults = bank.faults()[c];
+            let at = format!("{channels} channels, channel {c}, sample {n}");
+            assert_eq!(
+                bits(bank.envelopes()[c]),
+                bits(expected.envelope),
+                "envelope, {at}"
+            );
+            assert_eq!(
+                bits(bank.excitations()[c]),
+                bits(expected.excitation),
+                "excitation, {at}"
+            );
+            assert_eq!(faults, expected.faults, "faults, {at}");
+            for (count, flag) in flagged.iter_mut().zip([
+                FaultFlags::NON_FINITE,
+                FaultFlags::SATURATED,
+                FaultFlags::FLAT,
+            ]) {
+                *count += usize::from(faults.contains(flag));
+            }
+        }
+    }
+    flagged
+}
+
+fn bank_matches_channel_chains<T: Sample>() {
+    for config in &configs() {
+        for channels in [1, 6, 16] {
+            let flagged = assert_bank_matches::<T>(config, channels, 5000);
+            // Guard: the comparison covered every fault path, in every channel.
+            for (count, name) in flagged.iter().zip(["NON_FINITE", "SATURATED", "FLAT"]) {
+                assert!(
+                    *count >= channels,
+                    "{name} raised {count} times in {channels} channels"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn f32_bank_is_bit_equal_to_channel_chains() {
+    bank_matches_channel_chains::<f32>();
+}
+
+#[test]
+fn f64_bank_is_bit_equal_to_channel_chains() {
+    bank_matches_channel_chains::<f64>();
+}
+
+#[test]
+fn excitation_is_zero_without_mvc_and_follows_the_envelope_with_one() {
+    // Guard for the comparison above: the two configurations do differ in excitation.
+    let [with_mvc, without_mvc] = configs();
+    for (config, expect_nonzero) in [(with_mvc, true), (without_mvc, false)] {
+        let mut bank = ChainBank::<f64>::new(&config, FS_HZ, 3).unwrap();
+        let mut noise = Noise(7);
+        let mut peak = 0.0f64;
+        for n in 0..2000 {
+            let x = 1e-4 * noise.next() * (1.0 + (n as f64 * 0.01).sin());
+            bank.process(&[x, x, x]);
+            peak = peak.max(bank.excitations()[2]);
+        }
+        assert_eq!(peak > 0.0, expect_nonzero, "peak excitation {peak}");
+    }
+}
