@@ -1,15 +1,15 @@
 //! The chain of every channel of a stream at once: the stages of [`ChannelChain`] for up to
 //! [`MAX_BANK_CHANNELS`] channels, laid out structure-of-arrays across channels so that the
-//! compiler runs [`LANES`] channels with each SIMD instruction (SSE2, the x86-64 baseline,
-//! holds 4 `f32` or 2 `f64`; no target-specific flag is needed).
+//! compiler runs a group of adjacent channels with each SIMD instruction (8 `f32` or 4 `f64`,
+//! two SSE2 registers: the x86-64 baseline, no target-specific flag is needed).
 //!
 //! Bit for bit the chain of [`ChannelChain`], channel by channel: every section runs the very
 //! recurrence of biquad's `DirectForm2Transposed::run`, operation for operation and without
-//! FMA, on coefficients rounded by the same function, and the fault check is
-//! [`FaultDetector::check`](crate::FaultDetector::check) written as selects instead of
-//! branches. `tests/bank_equivalence.rs` checks every envelope, excitation and flag against
-//! independent [`ChannelChain`]s. [`ChannelChain`] stays the single-channel API and the
-//! reference.
+//! FMA, on coefficients rounded by the same function, and the fault check runs
+//! [`FaultDetector::check`](crate::FaultDetector::check) itself whenever a sample could raise
+//! or hold a flag. `tests/bank_equivalence.rs` checks every envelope, excitation and flag
+//! against independent [`ChannelChain`]s. [`ChannelChain`] stays the single-channel API and
+//! the reference.
 //!
 //! # Examples
 //!
@@ -40,16 +40,21 @@ use crate::sos_filter::section_coefficients;
 /// Most channels one bank runs (the 16 channels of an `EmgFrame`).
 pub const MAX_BANK_CHANNELS: usize = 16;
 
-/// Channels computed side by side: one SSE2 register of `f32`, two of `f64`.
-pub const LANES: usize = 4;
+/// Widest group of channels computed together.
+const MAX_LANES: usize = 8;
 
-const MAX_GROUPS: usize = MAX_BANK_CHANNELS / LANES;
+/// Channels computed together: 8 `f32` or 4 `f64`, two SSE2 registers per operation, which
+/// measured faster than one register (4 `f32`) or four (8 `f64`).
+const fn lanes<T>() -> usize {
+    if core::mem::size_of::<T>() == 4 {
+        8
+    } else {
+        4
+    }
+}
 
 /// Sections before rectification: the band-pass, then every mains band-stop.
 const MAX_CASCADE: usize = MAX_SECTIONS * (1 + MAX_NOTCH_HARMONICS);
-
-/// One value per channel of a group.
-type Lanes<T> = [T; LANES];
 
 /// Why a bank could not be built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,90 +81,133 @@ impl fmt::Display for BankError {
 
 impl core::error::Error for BankError {}
 
-/// The results of the newest sample, lane group by lane group.
+/// One value per channel, aligned so that a group of lanes loads as whole SIMD registers.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
-struct Newest<T: Sample> {
-    envelope: [Lanes<T>; MAX_GROUPS],
-    excitation: [Lanes<T>; MAX_GROUPS],
-    faults: [[FaultFlags; LANES]; MAX_GROUPS],
+#[repr(C, align(64))]
+struct PerChannel<T>([T; MAX_BANK_CHANNELS]);
+
+impl<T: Copy> PerChannel<T> {
+    /// The `L` values of group `g` (channels `g·L .. g·L + L`).
+    #[inline(always)]
+    fn group_mut<const L: usize>(&mut self, g: usize) -> &mut [T; L] {
+        &mut self.0.as_chunks_mut::<L>().0[g]
+    }
 }
 
-/// One section's coefficients, repeated in every lane (every channel runs the same design).
-/// Aligned so that SSE instructions take the lanes straight from memory.
+/// A coefficient repeated in every lane of a group.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
-struct LaneCoefficients<T: Sample> {
-    b0: Lanes<T>,
-    b1: Lanes<T>,
-    b2: Lanes<T>,
-    a1: Lanes<T>,
-    a2: Lanes<T>,
+#[repr(C, align(64))]
+struct Splat<T>([T; MAX_LANES]);
+
+impl<T: Copy> Splat<T> {
+    #[inline(always)]
+    fn lanes<const L: usize>(&self) -> &[T; L] {
+        &self.0.as_chunks::<L>().0[0]
+    }
 }
 
-impl<T: Sample> LaneCoefficients<T> {
-    fn splat(c: Coefficients<T>) -> Self {
+/// Which numerator a section has. Three of the four sections of a Butterworth band-pass have
+/// a double zero at z = 1 or z = −1, i.e. a numerator of exactly 1 ∓ 2z⁻¹ + z⁻²: multiplying
+/// by 1 changes nothing and by ±2 equals ±(x + x) exactly, so those sections skip three of
+/// five multiplications and still round like the full recurrence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Numerator {
+    Full,
+    /// 1 + 2z⁻¹ + z⁻² (double zero at z = −1).
+    DoubleZeroAtMinusOne,
+    /// 1 − 2z⁻¹ + z⁻² (double zero at z = 1).
+    DoubleZeroAtPlusOne,
+}
+
+/// One second-order section, its coefficients repeated across lanes.
+#[derive(Clone, Copy, Debug)]
+struct Section<T> {
+    numerator: Numerator,
+    b0: Splat<T>,
+    b1: Splat<T>,
+    b2: Splat<T>,
+    a1: Splat<T>,
+    a2: Splat<T>,
+}
+
+/// The state of one section in every channel.
+#[derive(Clone, Copy, Debug)]
+struct SectionState<T> {
+    s1: PerChannel<T>,
+    s2: PerChannel<T>,
+}
+
+impl<T: Sample> Section<T> {
+    fn new(c: Coefficients<T>) -> Self {
+        let (one, two) = (T::one(), T::one() + T::one());
+        let numerator = match (c.b0 == one && c.b2 == one, c.b1) {
+            (true, b1) if b1 == two => Numerator::DoubleZeroAtMinusOne,
+            (true, b1) if b1 == -two => Numerator::DoubleZeroAtPlusOne,
+            _ => Numerator::Full,
+        };
+        let splat = |v| Splat([v; MAX_LANES]);
         Self {
-            b0: [c.b0; LANES],
-            b1: [c.b1; LANES],
-            b2: [c.b2; LANES],
-            a1: [c.a1; LANES],
-            a2: [c.a2; LANES],
+            numerator,
+            b0: splat(c.b0),
+            b1: splat(c.b1),
+            b2: splat(c.b2),
+            a1: splat(c.a1),
+            a2: splat(c.a2),
         }
     }
 
-    fn identity() -> Self {
-        Self::splat(Coefficients {
-            b0: T::one(),
-            b1: T::zero(),
-            b2: T::zero(),
-            a1: T::zero(),
-            a2: T::zero(),
-        })
-    }
-}
-
-/// One section's state in every lane.
-#[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
-struct LaneState<T: Sample> {
-    s1: Lanes<T>,
-    s2: Lanes<T>,
-}
-
-impl<T: Sample> LaneState<T> {
-    fn zero() -> Self {
-        Self {
-            s1: [T::zero(); LANES],
-            s2: [T::zero(); LANES],
-        }
-    }
-
-    /// Direct form II transposed, exactly as biquad 0.5 `DirectForm2Transposed::run` computes
-    /// it (same operations in the same order, so the same rounding), in every lane.
+    /// Direct form II transposed exactly as biquad 0.5 `DirectForm2Transposed::run` computes
+    /// it: `out = s1 + b0·x; s1 = s2 + b1·x − a1·out; s2 = b2·x − a2·out`, the same operations
+    /// in the same order (so the same rounding), in the `L` lanes of group `g`.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // one index over seven lane arrays reads best
-    fn run(&mut self, c: &LaneCoefficients<T>, x: &mut Lanes<T>) {
-        for l in 0..LANES {
-            let input = x[l];
-            let out = self.s1[l] + c.b0[l] * input;
-            self.s1[l] = self.s2[l] + c.b1[l] * input - c.a1[l] * out;
-            self.s2[l] = c.b2[l] * input - c.a2[l] * out;
-            x[l] = out;
+    fn run<const L: usize>(&self, state: &mut SectionState<T>, g: usize, x: &mut [T; L]) {
+        let (s1, s2) = (state.s1.group_mut::<L>(g), state.s2.group_mut::<L>(g));
+        let (a1, a2) = (self.a1.lanes::<L>(), self.a2.lanes::<L>());
+        match self.numerator {
+            Numerator::Full => {
+                let (b0, b1, b2) = (
+                    self.b0.lanes::<L>(),
+                    self.b1.lanes::<L>(),
+                    self.b2.lanes::<L>(),
+                );
+                for l in 0..L {
+                    let input = x[l];
+                    let out = s1[l] + b0[l] * input;
+                    s1[l] = s2[l] + b1[l] * input - a1[l] * out;
+                    s2[l] = b2[l] * input - a2[l] * out;
+                    x[l] = out;
+                }
+            }
+            // b0 = b2 = 1, b1 = ±2: b0·x = x, b1·x = ±(x + x), b2·x = x, all exact.
+            Numerator::DoubleZeroAtMinusOne => {
+                for l in 0..L {
+                    let input = x[l];
+                    let out = s1[l] + input;
+                    s1[l] = s2[l] + (input + input) - a1[l] * out;
+                    s2[l] = input - a2[l] * out;
+                    x[l] = out;
+                }
+            }
+            Numerator::DoubleZeroAtPlusOne => {
+                for l in 0..L {
+                    let input = x[l];
+                    let out = s1[l] + input;
+                    s1[l] = s2[l] - (input + input) - a1[l] * out;
+                    s2[l] = input - a2[l] * out;
+                    x[l] = out;
+                }
+            }
         }
     }
 }
 
-/// [`LANES`] channels: their filter states and newest results.
+/// The results of the newest sample.
 #[derive(Clone, Copy, Debug)]
-struct LaneGroup<T: Sample> {
-    detectors: FaultLanes<T, LANES>,
-    cascade: [LaneState<T>; MAX_CASCADE],
-    envelope_filter: [LaneState<T>; MAX_SECTIONS],
-    /// The channel each lane reads: its own, or for a lane past the channel count the
-    /// group's first, so that the lane is exactly as quiet as a real channel and never keeps
-    /// the fault check off its fast path.
-    source: [usize; LANES],
+struct Newest<T> {
+    envelope: PerChannel<T>,
+    excitation: PerChannel<T>,
+    faults: PerChannel<FaultFlags>,
 }
 
 /// The chains of `channels` channels at one sample rate, all with the same [`ChainConfig`].
@@ -168,12 +216,18 @@ struct LaneGroup<T: Sample> {
 pub struct ChainBank<T: Sample> {
     channels: usize,
     thresholds: FaultThresholds<T>,
-    cascade: [LaneCoefficients<T>; MAX_CASCADE],
+    detectors: FaultLanes<T, MAX_BANK_CHANNELS>,
+    cascade: [Section<T>; MAX_CASCADE],
+    cascade_state: [SectionState<T>; MAX_CASCADE],
     cascade_len: usize,
-    envelope_filter: [LaneCoefficients<T>; MAX_SECTIONS],
+    envelope_filter: [Section<T>; MAX_SECTIONS],
+    envelope_state: [SectionState<T>; MAX_SECTIONS],
     envelope_len: usize,
     normalizer: Option<MvcNormalizer<T>>,
-    groups: [LaneGroup<T>; MAX_GROUPS],
+    /// The channel each lane reads: its own, or for a lane past the channel count the first
+    /// of its group, so that the lane is exactly as quiet as a real channel and never keeps
+    /// the fault check off its fast path.
+    source: PerChannel<usize>,
     newest: Newest<T>,
 }
 
@@ -184,16 +238,24 @@ impl<T: Sample> ChainBank<T> {
     /// # Errors
     ///
     /// [`BankError::ChannelCount`] unless `1 ≤ channels ≤ MAX_BANK_CHANNELS`, else
-    /// [`BankError::Chain`] with the error [`ChannelChain::new`](crate::ChannelChain::new) gives.
+    /// [`BankError::Chain`] with the error [`ChannelChain::new`](crate::ChannelChain::new)
+    /// gives.
     pub fn new(config: &ChainConfig, fs_hz: f64, channels: usize) -> Result<Self, BankError> {
         if channels == 0 || channels > MAX_BANK_CHANNELS {
             return Err(BankError::ChannelCount { channels });
         }
-        let mut cascade = [LaneCoefficients::identity(); MAX_CASCADE];
+        let identity = Section::new(Coefficients {
+            b0: T::one(),
+            b1: T::zero(),
+            b2: T::zero(),
+            a1: T::zero(),
+            a2: T::zero(),
+        });
+        let mut cascade = [identity; MAX_CASCADE];
         let mut cascade_len = 0;
         let mut append = |sos: &Sos| {
             for row in sos.sections() {
-                cascade[cascade_len] = LaneCoefficients::splat(section_coefficients(row));
+                cascade[cascade_len] = Section::new(section_coefficients(row));
                 cascade_len += 1;
             }
         };
@@ -206,40 +268,34 @@ impl<T: Sample> ChainBank<T> {
         .map_err(BankError::Chain)?;
         append(&design.bandpass);
         notches.iter().flatten().for_each(&mut append);
-        let mut envelope_filter = [LaneCoefficients::identity(); MAX_SECTIONS];
-        for (lanes, row) in envelope_filter.iter_mut().zip(design.envelope.sections()) {
-            *lanes = LaneCoefficients::splat(section_coefficients(row));
+        let mut envelope_filter = [identity; MAX_SECTIONS];
+        for (section, row) in envelope_filter.iter_mut().zip(design.envelope.sections()) {
+            *section = Section::new(section_coefficients(row));
         }
-        let group = LaneGroup {
-            detectors: FaultLanes::new(),
-            cascade: [LaneState::zero(); MAX_CASCADE],
-            envelope_filter: [LaneState::zero(); MAX_SECTIONS],
-            source: [0; LANES],
-        };
-        let mut groups = [group; MAX_GROUPS];
-        for (g, group) in groups.iter_mut().enumerate() {
-            group.source = core::array::from_fn(|l| {
-                let c = g * LANES + l;
-                if c < channels {
-                    c
-                } else {
-                    g * LANES
-                }
-            });
-        }
+        let zero = PerChannel([T::zero(); MAX_BANK_CHANNELS]);
+        let state = SectionState { s1: zero, s2: zero };
         Ok(Self {
             channels,
             thresholds: design.faults,
+            detectors: FaultLanes::new(),
             cascade,
+            cascade_state: [state; MAX_CASCADE],
             cascade_len,
             envelope_filter,
+            envelope_state: [state; MAX_SECTIONS],
             envelope_len: design.envelope.sections().len(),
             normalizer: design.normalizer,
-            groups,
+            source: PerChannel(core::array::from_fn(|c| {
+                if c < channels {
+                    c
+                } else {
+                    c - c % lanes::<T>()
+                }
+            })),
             newest: Newest {
-                envelope: [[T::zero(); LANES]; MAX_GROUPS],
-                excitation: [[T::zero(); LANES]; MAX_GROUPS],
-                faults: [[FaultFlags::NONE; LANES]; MAX_GROUPS],
+                envelope: zero,
+                excitation: zero,
+                faults: PerChannel([FaultFlags::NONE; MAX_BANK_CHANNELS]),
             },
         })
     }
@@ -256,31 +312,42 @@ impl<T: Sample> ChainBank<T> {
     /// [`faults`](Self::faults).
     #[inline]
     pub fn process(&mut self, raw: &[T]) {
-        let used_groups = self.channels.div_ceil(LANES);
-        let newest = &mut self.newest;
-        for (g, group) in self.groups[..used_groups].iter_mut().enumerate() {
-            let mut x = lanes_of(raw, &group.source);
-            group
-                .detectors
-                .check(&self.thresholds, &mut x, &mut newest.faults[g]);
-            for (state, c) in group.cascade[..self.cascade_len]
-                .iter_mut()
-                .zip(&self.cascade)
+        if lanes::<T>() == 8 {
+            self.process_groups::<8>(raw);
+        } else {
+            self.process_groups::<4>(raw);
+        }
+    }
+
+    /// [`process`](Self::process) in groups of `L` adjacent channels.
+    #[inline(always)]
+    fn process_groups<const L: usize>(&mut self, raw: &[T]) {
+        for g in 0..self.channels.div_ceil(L) {
+            let mut x = group_input::<T, L>(raw, g, self.channels, &self.source);
+            self.detectors.check::<L>(
+                g,
+                &self.thresholds,
+                &mut x,
+                self.newest.faults.group_mut::<L>(g),
+            );
+            for (section, state) in self.cascade[..self.cascade_len]
+                .iter()
+                .zip(&mut self.cascade_state)
             {
-                state.run(c, &mut x);
+                section.run::<L>(state, g, &mut x);
             }
             for v in &mut x {
                 *v = v.abs();
             }
-            for (state, c) in group.envelope_filter[..self.envelope_len]
-                .iter_mut()
-                .zip(&self.envelope_filter)
+            for (section, state) in self.envelope_filter[..self.envelope_len]
+                .iter()
+                .zip(&mut self.envelope_state)
             {
-                state.run(c, &mut x);
+                section.run::<L>(state, g, &mut x);
             }
-            newest.envelope[g] = x;
+            *self.newest.envelope.group_mut::<L>(g) = x;
             if let Some(normalizer) = &self.normalizer {
-                newest.excitation[g] = x.map(|e| normalizer.normalize(e));
+                *self.newest.excitation.group_mut::<L>(g) = x.map(|e| normalizer.normalize(e));
             }
         }
     }
@@ -288,31 +355,42 @@ impl<T: Sample> ChainBank<T> {
     /// Envelope of each channel at the newest sample, volts.
     #[inline]
     pub fn envelopes(&self) -> &[T] {
-        &self.newest.envelope.as_flattened()[..self.channels]
+        &self.newest.envelope.0[..self.channels]
     }
 
     /// Excitation u = clip(envelope / MVC, 0, 1) of each channel at the newest sample; all 0
     /// when no MVC is configured.
     #[inline]
     pub fn excitations(&self) -> &[T] {
-        &self.newest.excitation.as_flattened()[..self.channels]
+        &self.newest.excitation.0[..self.channels]
     }
 
     /// Fault flags of each channel at the newest sample.
     #[inline]
     pub fn faults(&self) -> &[FaultFlags] {
-        &self.newest.faults.as_flattened()[..self.channels]
+        &self.newest.faults.0[..self.channels]
     }
 }
 
-/// The input of each lane: `raw[source[l]]`, NaN for a channel `raw` lacks.
+/// The input of group `g` (channels `g·L .. g·L + L`): `raw[source[c]]`, NaN for a channel
+/// `raw` lacks.
 #[inline(always)]
-fn lanes_of<T: Sample>(raw: &[T], source: &[usize; LANES]) -> Lanes<T> {
-    let first = source[0];
-    if source[LANES - 1] == first + LANES - 1 {
-        if let Some(Ok(lanes)) = raw.get(first..first + LANES).map(Lanes::<T>::try_from) {
+fn group_input<T: Sample, const L: usize>(
+    raw: &[T],
+    g: usize,
+    channels: usize,
+    source: &PerChannel<usize>,
+) -> [T; L] {
+    let first = g * L;
+    if first + L <= channels {
+        if let Some(Ok(lanes)) = raw.get(first..first + L).map(<[T; L]>::try_from) {
             return lanes;
         }
+    }
+    let source = &source.0.as_chunks::<L>().0[g];
+    if raw.len() >= channels {
+        // Every source is a channel, so `raw` has it.
+        return core::array::from_fn(|l| raw[source[l]]);
     }
     core::array::from_fn(|l| raw.get(source[l]).copied().unwrap_or_else(T::nan))
 }
