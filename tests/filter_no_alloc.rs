@@ -1,18 +1,19 @@
-//! The whole per-sample path — fault check, chain, MVC, activation, tick hand-off — allocates
-//! nothing once built, for 6 and 16 channels in f32 and f64.
+//! The whole per-sample path — fault check, chain (per channel and as a `ChainBank`), MVC,
+//! activation, tick hand-off — allocates nothing once built, for 6 and 16 channels in f32 and
+//! f64.
 
 use emg_elbow_suite::counting_alloc::{thread_allocations, CountingAllocator};
 use emg_filter::{
-    Activation, ActivationConfig, ChainConfig, ChannelChain, FaultConfig, FirstOrderParams,
-    LloydBesierParams, MvcNormalizer, NotchConfig, Sample, TickClock,
+    Activation, ActivationConfig, ChainBank, ChainConfig, ChannelChain, FaultConfig,
+    FirstOrderParams, LloydBesierParams, MvcNormalizer, NotchConfig, Sample, TickClock,
 };
 
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 /// Runs `seconds` of synthetic EMG (with a NaN and a saturated stretch, so the fault paths run
-/// too) through `N` channels and three muscles per channel, and returns the allocations made
-/// during the run.
+/// too) through `N` channels, once per channel and once as a bank, and three muscles per
+/// channel, and returns the allocations made during the run.
 fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u64 {
     let config = ChainConfig {
         notch: Some(NotchConfig {
@@ -27,6 +28,8 @@ fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u
         ..ChainConfig::default()
     };
     let mut chains = [ChannelChain::<T>::new(&config, fs_hz).unwrap(); N];
+    let mut bank = ChainBank::<T>::new(&config, fs_hz, N).unwrap();
+    let mut raw = [T::zero(); N];
     let normalizer = MvcNormalizer::<T>::new(0.8e-3).unwrap();
     let models = [
         ActivationConfig::default(),
@@ -55,10 +58,15 @@ fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u
                 1000..=1010 => 6e-3,
                 _ => 1e-4 * (n * 0.37).sin() * (1.0 + (n * 0.001).sin()),
             };
+            raw.fill(T::from_f64(x));
             for (chain, envelope) in chains.iter_mut().zip(&mut latest_envelope) {
                 let stage = chain.process(T::from_f64(x));
                 checksum = checksum + stage.excitation;
                 *envelope = stage.envelope;
+            }
+            bank.process(&raw);
+            for (&u, faults) in bank.excitations().iter().zip(bank.faults()) {
+                checksum = checksum + u + T::from_f64(f64::from(faults.bits()));
             }
             next_sample += 1;
         }
@@ -96,6 +104,7 @@ fn redesigning_for_a_new_sample_rate_allocates_nothing() {
     for fs_hz in [1000.0, 1926.0, 2000.0, 2148.1481, 4000.0, 10_000.0] {
         let chain = ChannelChain::<f32>::new(&config, fs_hz).unwrap();
         std::hint::black_box(chain);
+        std::hint::black_box(ChainBank::<f64>::new(&config, fs_hz, 16).unwrap());
         std::hint::black_box(TickClock::new(fs_hz).unwrap());
     }
     assert_eq!(thread_allocations() - before, 0);

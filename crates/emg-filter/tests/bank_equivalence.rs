@@ -1,7 +1,7 @@
 //! `ChainBank` is bit for bit one `ChannelChain` per channel: every envelope, excitation and
 //! fault flag of every sample is identical (compared as bits, no tolerance), in f32 and f64,
-//! for 1, 6 and 16 channels, with and without a mains notch, through NaN/Inf bursts, rail
-//! saturation, a flat line and missing channels.
+//! for 1, 6 and 16 channels, with and without a mains notch or a rail, at 2000 and
+//! 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing channels.
 
 use emg_filter::{
     ChainBank, ChainConfig, ChannelChain, FaultConfig, FaultFlags, NotchConfig, Sample,
@@ -47,29 +47,44 @@ fn raw_v(c: usize, n: usize, noise: &mut Noise) -> f64 {
     }
 }
 
-fn configs() -> [ChainConfig; 2] {
+/// The configurations compared, with their sample rates.
+fn configs() -> [(ChainConfig, f64); 3] {
     let faults = FaultConfig {
         rail_v: Some(RAIL_V),
         ..FaultConfig::default()
     };
     [
-        ChainConfig {
-            mvc_v: Some(0.2e-3),
-            faults,
-            ..ChainConfig::default()
-        },
-        ChainConfig {
-            notch: Some(NotchConfig {
-                harmonics: 4,
-                ..NotchConfig::default()
-            }),
-            mvc_v: None,
-            faults: FaultConfig {
-                hold_s: 0.01,
-                ..faults
+        (
+            ChainConfig {
+                mvc_v: Some(0.2e-3),
+                faults,
+                ..ChainConfig::default()
             },
-            ..ChainConfig::default()
-        },
+            FS_HZ,
+        ),
+        (
+            ChainConfig {
+                notch: Some(NotchConfig {
+                    harmonics: 4,
+                    ..NotchConfig::default()
+                }),
+                mvc_v: None,
+                faults: FaultConfig {
+                    hold_s: 0.01,
+                    ..faults
+                },
+                ..ChainConfig::default()
+            },
+            FS_HZ,
+        ),
+        // No rail: saturation is never flagged, the 1 V spike passes as signal.
+        (
+            ChainConfig {
+                mvc_v: Some(0.5e-3),
+                ..ChainConfig::default()
+            },
+            2148.1481,
+        ),
     ]
 }
 
@@ -83,11 +98,12 @@ fn bits<T: Sample>(x: T) -> u64 {
 /// that channel's chain gets NaN. Returns how many channel-samples raised each flag.
 fn assert_bank_matches<T: Sample>(
     config: &ChainConfig,
+    fs_hz: f64,
     channels: usize,
     short_from: usize,
 ) -> [usize; 3] {
-    let mut bank = ChainBank::<T>::new(config, FS_HZ, channels).unwrap();
-    let mut chains = vec![ChannelChain::<T>::new(config, FS_HZ).unwrap(); channels];
+    let mut bank = ChainBank::<T>::new(config, fs_hz, channels).unwrap();
+    let mut chains = vec![ChannelChain::<T>::new(config, fs_hz).unwrap(); channels];
     let mut noise: Vec<Noise> = (0..channels)
         .map(|c| Noise(0x9e37_79b9 + c as u64))
         .collect();
@@ -132,13 +148,16 @@ fn assert_bank_matches<T: Sample>(
 }
 
 fn bank_matches_channel_chains<T: Sample>() {
-    for config in &configs() {
+    for (config, fs_hz) in &configs() {
         for channels in [1, 6, 16] {
-            let flagged = assert_bank_matches::<T>(config, channels, 5000);
-            // Guard: the comparison covered every fault path, in every channel.
+            let flagged = assert_bank_matches::<T>(config, *fs_hz, channels, 5000);
+            // Guard: the comparison covered every fault path the configuration has, in every
+            // channel (no rail, no saturation).
+            let with_rail = config.faults.rail_v.is_some();
             for (count, name) in flagged.iter().zip(["NON_FINITE", "SATURATED", "FLAT"]) {
-                assert!(
+                assert_eq!(
                     *count >= channels,
+                    name != "SATURATED" || with_rail,
                     "{name} raised {count} times in {channels} channels"
                 );
             }
@@ -159,7 +178,7 @@ fn f64_bank_is_bit_equal_to_channel_chains() {
 #[test]
 fn excitation_is_zero_without_mvc_and_follows_the_envelope_with_one() {
     // Guard for the comparison above: the two configurations do differ in excitation.
-    let [with_mvc, without_mvc] = configs();
+    let [(with_mvc, _), (without_mvc, _), _] = configs();
     for (config, expect_nonzero) in [(with_mvc, true), (without_mvc, false)] {
         let mut bank = ChainBank::<f64>::new(&config, FS_HZ, 3).unwrap();
         let mut noise = Noise(7);

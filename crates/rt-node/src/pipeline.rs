@@ -16,7 +16,7 @@
 
 use emg_filter::activation::{MAX_DELAY_TICKS, TICK_S};
 use emg_filter::{
-    Activation, ActivationConfig, ChainConfig, ChannelChain, FaultFlags, FirstOrderParams,
+    Activation, ActivationConfig, ChainBank, ChainConfig, FaultFlags, FirstOrderParams,
     LloydBesierParams, MvcNormalizer, TickClock,
 };
 use nms_core::{ElbowModel, ModelConfig, Muscle, N_MUSCLES};
@@ -158,7 +158,9 @@ impl JointHistory {
 pub struct Pipeline {
     chain_config: ChainConfig,
     activation_config: ActivationConfig,
-    chains: [ChannelChain<f64>; MAX_CHANNELS],
+    /// The chain of every channel up to the highest one mapped to a muscle, run side by side
+    /// (bit for bit one `ChannelChain` per channel).
+    bank: ChainBank<f64>,
     /// Channel that drives each muscle.
     muscle_channel: [usize; N_MUSCLES],
     channel_used: [bool; MAX_CHANNELS],
@@ -189,12 +191,17 @@ impl Pipeline {
     /// builds the model. Every configuration error surfaces here, with the key at fault.
     pub fn new(config: &Config, initial_rate_hz: f64) -> anyhow::Result<Self> {
         let chain_config = chain_config(&config.filter)?;
-        let chain = ChannelChain::new(&chain_config, initial_rate_hz)
+        let muscle_channel = config.channels.to_array().map(|c| c as usize);
+        // Channels above the highest mapped one are not filtered (checked below).
+        let bank_channels = muscle_channel
+            .iter()
+            .max()
+            .map_or(1, |&c| (c + 1).min(MAX_CHANNELS));
+        let bank = ChainBank::new(&chain_config, initial_rate_hz, bank_channels)
             .map_err(|e| anyhow::anyhow!("[filter] at {initial_rate_hz} Hz: {e}"))?;
         let activation_config = activation_config(config);
         let activation = Activation::new(&activation_config)
             .map_err(|e| anyhow::anyhow!("[activation]: {e}"))?;
-        let muscle_channel = config.channels.to_array().map(|c| c as usize);
         let mut channel_used = [false; MAX_CHANNELS];
         for (m, &c) in muscle_channel.iter().enumerate() {
             anyhow::ensure!(
@@ -227,7 +234,7 @@ impl Pipeline {
         Ok(Self {
             chain_config,
             activation_config,
-            chains: [chain; MAX_CHANNELS],
+            bank,
             muscle_channel,
             channel_used,
             mvc,
@@ -279,19 +286,21 @@ impl Pipeline {
         self.follow_stream(frame);
         let first_sample = self.stream.map_or(0, |s| s.samples);
         let channels = frame.channels_in_use();
+        // A mapped channel the frame does not carry gets NaN from the bank: a fault.
+        let carried = channels.min(self.bank.channels());
         for s in 0..n_samples {
-            for c in 0..MAX_CHANNELS {
-                if !self.channel_used[c] {
-                    continue;
+            let row = &frame.samples[s * MAX_CHANNELS..][..carried];
+            let mut raw = [0.0; MAX_CHANNELS];
+            for (x, &v) in raw.iter_mut().zip(row) {
+                *x = f64::from(v);
+            }
+            self.bank.process(&raw[..carried]);
+            let outputs = self.bank.envelopes().iter().zip(self.bank.faults());
+            for (c, (&envelope, &faults)) in outputs.enumerate() {
+                if self.channel_used[c] {
+                    self.envelope[c] = envelope;
+                    self.faults[c] |= faults;
                 }
-                let raw = if c < channels {
-                    f64::from(frame.samples[s * MAX_CHANNELS + c])
-                } else {
-                    f64::NAN // a mapped channel the frame does not carry is a fault
-                };
-                let stage = self.chains[c].process(raw);
-                self.envelope[c] = stage.envelope;
-                self.faults[c] |= stage.faults;
             }
             let Some(stream) = self.stream.as_mut() else {
                 return;
@@ -325,12 +334,12 @@ impl Pipeline {
             }
         }
         let clock = TickClock::new(rate);
-        let chains = clock
+        let bank = clock
             .ok()
-            .and_then(|_| ChannelChain::new(&self.chain_config, rate).ok());
-        match (clock, chains) {
-            (Ok(clock), Some(chain)) => {
-                self.chains = [chain; MAX_CHANNELS];
+            .and_then(|_| ChainBank::new(&self.chain_config, rate, self.bank.channels()).ok());
+        match (clock, bank) {
+            (Ok(clock), Some(bank)) => {
+                self.bank = bank;
                 self.design_failed = false;
                 self.stream = Some(Stream {
                     t0_ns: frame.t_ns,
