@@ -43,16 +43,6 @@ pub const MAX_BANK_CHANNELS: usize = 16;
 /// Widest group of channels computed together.
 const MAX_LANES: usize = 8;
 
-/// Channels computed together: 8 `f32` or 4 `f64`, two SSE2 registers per operation, which
-/// measured faster than one register (4 `f32`) or four (8 `f64`).
-const fn lanes<T>() -> usize {
-    if core::mem::size_of::<T>() == 4 {
-        8
-    } else {
-        4
-    }
-}
-
 /// Sections before rectification: the band-pass, then every mains band-stop.
 const MAX_CASCADE: usize = MAX_SECTIONS * (1 + MAX_NOTCH_HARMONICS);
 
@@ -224,9 +214,9 @@ pub struct ChainBank<T: Sample> {
     envelope_state: [SectionState<T>; MAX_SECTIONS],
     envelope_len: usize,
     normalizer: Option<MvcNormalizer<T>>,
-    /// The channel each lane reads: its own, or for a lane past the channel count the first
-    /// of its group, so that the lane is exactly as quiet as a real channel and never keeps
-    /// the fault check off its fast path.
+    /// The channel each lane reads: its own, or for a lane past the channel count the last
+    /// channel (in the same group, the only one with such lanes), so that the lane is exactly
+    /// as quiet as a real channel and never keeps the fault check off its fast path.
     source: PerChannel<usize>,
     newest: Newest<T>,
 }
@@ -285,13 +275,7 @@ impl<T: Sample> ChainBank<T> {
             envelope_state: [state; MAX_SECTIONS],
             envelope_len: design.envelope.sections().len(),
             normalizer: design.normalizer,
-            source: PerChannel(core::array::from_fn(|c| {
-                if c < channels {
-                    c
-                } else {
-                    c - c % lanes::<T>()
-                }
-            })),
+            source: PerChannel(core::array::from_fn(|c| c.min(channels - 1))),
             newest: Newest {
                 envelope: zero,
                 excitation: zero,
@@ -312,7 +296,9 @@ impl<T: Sample> ChainBank<T> {
     /// [`faults`](Self::faults).
     #[inline]
     pub fn process(&mut self, raw: &[T]) {
-        if lanes::<T>() == 8 {
+        // 8 `f32` or 4 `f64`: two SSE2 registers per operation, measured faster than one
+        // (4 `f32`) or four (8 `f64`).
+        if core::mem::size_of::<T>() == 4 {
             self.process_groups::<8>(raw);
         } else {
             self.process_groups::<4>(raw);
