@@ -1,15 +1,18 @@
 //! The chain of every channel of a stream at once: the stages of [`ChannelChain`] for up to
 //! [`MAX_BANK_CHANNELS`] channels, laid out structure-of-arrays across channels so that the
-//! compiler runs a group of adjacent channels with each SIMD instruction (8 `f32` or 4 `f64`,
-//! two SSE2 registers: the x86-64 baseline, no target-specific flag is needed).
+//! compiler runs a group of adjacent channels with each SIMD instruction. The code is plain
+//! Rust over fixed-size lane arrays, compiled twice: for the build's target (SSE2, the x86-64
+//! baseline: groups of 8 `f32` or 4 `f64`) and, with the `std` feature on x86-64, for AVX2
+//! (groups of 8), which [`ChainBank::new`] picks when the CPU reports it.
+//! Binaries need no target flag and run on any x86-64.
 //!
 //! Bit for bit the chain of [`ChannelChain`], channel by channel: every section runs the very
 //! recurrence of biquad's `DirectForm2Transposed::run`, operation for operation and without
 //! FMA, on coefficients rounded by the same function, and the fault check runs
 //! [`FaultDetector::check`](crate::FaultDetector::check) itself whenever a sample could raise
-//! or hold a flag. `tests/bank_equivalence.rs` checks every envelope, excitation and flag
-//! against independent [`ChannelChain`]s. [`ChannelChain`] stays the single-channel API and
-//! the reference.
+//! or hold a flag. Neither kernel enables FMA, so both round alike; the tests of this module
+//! check every envelope, excitation and flag of both against independent [`ChannelChain`]s.
+//! [`ChannelChain`] stays the single-channel API and the reference.
 //!
 //! # Examples
 //!
@@ -192,6 +195,27 @@ impl<T: Sample> Section<T> {
     }
 }
 
+/// How [`ChainBank::process`] runs, chosen once by [`Kernel::detect`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kernel {
+    /// Compiled for the build's target (SSE2 on x86-64).
+    Baseline,
+    /// Compiled for AVX2, used only where the CPU reports it.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    Avx2,
+}
+
+impl Kernel {
+    /// The widest kernel this CPU runs.
+    fn detect() -> Self {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx2") {
+            return Self::Avx2;
+        }
+        Self::Baseline
+    }
+}
+
 /// The results of the newest sample.
 #[derive(Clone, Copy, Debug)]
 struct Newest<T> {
@@ -205,6 +229,7 @@ struct Newest<T> {
 #[derive(Clone, Copy, Debug)]
 pub struct ChainBank<T: Sample> {
     channels: usize,
+    kernel: Kernel,
     thresholds: FaultThresholds<T>,
     detectors: FaultLanes<T, MAX_BANK_CHANNELS>,
     cascade: [Section<T>; MAX_CASCADE],
@@ -266,6 +291,7 @@ impl<T: Sample> ChainBank<T> {
         let state = SectionState { s1: zero, s2: zero };
         Ok(Self {
             channels,
+            kernel: Kernel::detect(),
             thresholds: design.faults,
             detectors: FaultLanes::new(),
             cascade,
@@ -296,13 +322,34 @@ impl<T: Sample> ChainBank<T> {
     /// [`faults`](Self::faults).
     #[inline]
     pub fn process(&mut self, raw: &[T]) {
-        // 8 `f32` or 4 `f64`: two SSE2 registers per operation, measured faster than one
-        // (4 `f32`) or four (8 `f64`).
+        match self.kernel {
+            Kernel::Baseline => self.process_baseline(raw),
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            // SAFETY: `Kernel::detect` picks `Avx2` only when the CPU reports AVX2, the one
+            // requirement of `process_avx2`.
+            Kernel::Avx2 => unsafe { self.process_avx2(raw) },
+        }
+    }
+
+    /// [`process`](Self::process) for the build's target. On x86-64 (SSE2): 8 `f32` or 4
+    /// `f64` per group, two registers per operation, which measured faster than one (too
+    /// little work per group to hide the section recurrences) or four.
+    #[inline(always)]
+    fn process_baseline(&mut self, raw: &[T]) {
         if core::mem::size_of::<T>() == 4 {
             self.process_groups::<8>(raw);
         } else {
             self.process_groups::<4>(raw);
         }
+    }
+
+    /// [`process`](Self::process) compiled for AVX2: groups of 8 lanes, one register of
+    /// `f32` or two of `f64` per operation (16 `f32` lanes measured slower: the compiler no
+    /// longer unrolls the lane loops).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn process_avx2(&mut self, raw: &[T]) {
+        self.process_groups::<8>(raw);
     }
 
     /// [`process`](Self::process) in groups of `L` adjacent channels.
@@ -382,53 +429,4 @@ fn group_input<T: Sample, const L: usize>(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::ChannelChain;
-
-    #[test]
-    fn channel_counts_outside_the_bank_are_refused() {
-        let config = ChainConfig::default();
-        for channels in [0, MAX_BANK_CHANNELS + 1] {
-            assert_eq!(
-                ChainBank::<f32>::new(&config, 2000.0, channels).map(|_| ()),
-                Err(BankError::ChannelCount { channels })
-            );
-        }
-        assert!(ChainBank::<f64>::new(&config, 2000.0, MAX_BANK_CHANNELS).is_ok());
-    }
-
-    #[test]
-    fn chain_errors_are_those_of_channel_chain() {
-        // 450 Hz is above Nyquist at 800 Hz: the band-pass design fails for bank and chain alike.
-        let config = ChainConfig::default();
-        let chain_error = ChannelChain::<f32>::new(&config, 800.0).unwrap_err();
-        assert_eq!(
-            ChainBank::<f32>::new(&config, 800.0, 4).map(|_| ()),
-            Err(BankError::Chain(chain_error))
-        );
-    }
-
-    #[test]
-    fn missing_channels_are_non_finite_and_extra_entries_ignored() {
-        let mut bank = ChainBank::<f64>::new(&ChainConfig::default(), 2000.0, 6).unwrap();
-        bank.process(&[1e-4; 4]);
-        let nf = FaultFlags::NON_FINITE;
-        assert_eq!(
-            bank.faults(),
-            [
-                FaultFlags::NONE,
-                FaultFlags::NONE,
-                FaultFlags::NONE,
-                FaultFlags::NONE,
-                nf,
-                nf
-            ]
-        );
-        // Entries past the channel count are not channels of the bank.
-        let mut bank = ChainBank::<f64>::new(&ChainConfig::default(), 2000.0, 2).unwrap();
-        bank.process(&[1e-4, 1e-4, f64::NAN]);
-        assert_eq!(bank.faults(), [FaultFlags::NONE; 2]);
-        assert_eq!(bank.envelopes().len(), 2);
-    }
-}
+mod tests;

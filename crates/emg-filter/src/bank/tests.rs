@@ -1,11 +1,58 @@
-//! `ChainBank` is bit for bit one `ChannelChain` per channel: every envelope, excitation and
-//! fault flag of every sample is identical (compared as bits, no tolerance), in f32 and f64,
-//! for 1, 6 and 16 channels, with and without a mains notch or a rail, at 2000 and
-//! 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing channels.
+//! Tests of [`ChainBank`]: construction errors, missing channels, and the bank being bit for
+//! bit one `ChannelChain` per channel: every envelope, excitation and fault flag of every
+//! sample is identical (compared as bits, no tolerance), with every kernel this CPU runs, in
+//! f32 and f64, for 1, 6 and 16 channels, with and without a mains notch or a rail, at 2000
+//! and 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing
+//! channels.
 
-use emg_filter::{
-    ChainBank, ChainConfig, ChannelChain, FaultConfig, FaultFlags, NotchConfig, Sample,
-};
+use super::*;
+use crate::{ChannelChain, FaultConfig, NotchConfig};
+
+#[test]
+fn channel_counts_outside_the_bank_are_refused() {
+    let config = ChainConfig::default();
+    for channels in [0, MAX_BANK_CHANNELS + 1] {
+        assert_eq!(
+            ChainBank::<f32>::new(&config, 2000.0, channels).map(|_| ()),
+            Err(BankError::ChannelCount { channels })
+        );
+    }
+    assert!(ChainBank::<f64>::new(&config, 2000.0, MAX_BANK_CHANNELS).is_ok());
+}
+
+#[test]
+fn chain_errors_are_those_of_channel_chain() {
+    // 450 Hz is above Nyquist at 800 Hz: the band-pass design fails for bank and chain alike.
+    let config = ChainConfig::default();
+    let chain_error = ChannelChain::<f32>::new(&config, 800.0).unwrap_err();
+    assert_eq!(
+        ChainBank::<f32>::new(&config, 800.0, 4).map(|_| ()),
+        Err(BankError::Chain(chain_error))
+    );
+}
+
+#[test]
+fn missing_channels_are_non_finite_and_extra_entries_ignored() {
+    let mut bank = ChainBank::<f64>::new(&ChainConfig::default(), 2000.0, 6).unwrap();
+    bank.process(&[1e-4; 4]);
+    let nf = FaultFlags::NON_FINITE;
+    assert_eq!(
+        bank.faults(),
+        [
+            FaultFlags::NONE,
+            FaultFlags::NONE,
+            FaultFlags::NONE,
+            FaultFlags::NONE,
+            nf,
+            nf
+        ]
+    );
+    // Entries past the channel count are not channels of the bank.
+    let mut bank = ChainBank::<f64>::new(&ChainConfig::default(), 2000.0, 2).unwrap();
+    bank.process(&[1e-4, 1e-4, f64::NAN]);
+    assert_eq!(bank.faults(), [FaultFlags::NONE; 2]);
+    assert_eq!(bank.envelopes().len(), 2);
+}
 
 const FS_HZ: f64 = 2000.0;
 const SAMPLES: usize = 6000;
@@ -97,12 +144,14 @@ fn bits<T: Sample>(x: T) -> u64 {
 /// `short_from` on, the bank is given one value fewer (the last channel goes missing) and
 /// that channel's chain gets NaN. Returns how many channel-samples raised each flag.
 fn assert_bank_matches<T: Sample>(
+    kernel: Kernel,
     config: &ChainConfig,
     fs_hz: f64,
     channels: usize,
     short_from: usize,
 ) -> [usize; 3] {
     let mut bank = ChainBank::<T>::new(config, fs_hz, channels).unwrap();
+    bank.kernel = kernel;
     let mut chains = vec![ChannelChain::<T>::new(config, fs_hz).unwrap(); channels];
     let mut noise: Vec<Noise> = (0..channels)
         .map(|c| Noise(0x9e37_79b9 + c as u64))
@@ -123,7 +172,7 @@ fn assert_bank_matches<T: Sample>(
             let x = if c < given { raw[c] } else { T::nan() };
             let expected = chain.process(x);
             let faults = bank.faults()[c];
-            let at = format!("{channels} channels, channel {c}, sample {n}");
+            let at = format!("{kernel:?}, {channels} channels, channel {c}, sample {n}");
             assert_eq!(
                 bits(bank.envelopes()[c]),
                 bits(expected.envelope),
@@ -147,20 +196,35 @@ fn assert_bank_matches<T: Sample>(
     flagged
 }
 
+/// The baseline kernel, and AVX2 where this CPU has it.
+fn kernels() -> Vec<Kernel> {
+    let mut kernels = vec![Kernel::Baseline];
+    if Kernel::detect() != Kernel::Baseline {
+        kernels.push(Kernel::detect());
+    }
+    kernels
+}
+
 fn bank_matches_channel_chains<T: Sample>() {
-    for (config, fs_hz) in &configs() {
-        for channels in [1, 6, 16] {
-            let flagged = assert_bank_matches::<T>(config, *fs_hz, channels, 5000);
-            // Guard: the comparison covered every fault path the configuration has, in every
-            // channel (no rail, no saturation).
-            let with_rail = config.faults.rail_v.is_some();
-            for (count, name) in flagged.iter().zip(["NON_FINITE", "SATURATED", "FLAT"]) {
-                assert_eq!(
-                    *count >= channels,
-                    name != "SATURATED" || with_rail,
-                    "{name} raised {count} times in {channels} channels"
-                );
-            }
+    for kernel in kernels() {
+        for (config, fs_hz) in &configs() {
+            bank_matches_with::<T>(kernel, config, *fs_hz);
+        }
+    }
+}
+
+fn bank_matches_with<T: Sample>(kernel: Kernel, config: &ChainConfig, fs_hz: f64) {
+    for channels in [1, 6, 16] {
+        let flagged = assert_bank_matches::<T>(kernel, config, fs_hz, channels, 5000);
+        // Guard: the comparison covered every fault path the configuration has, in every
+        // channel (no rail, no saturation).
+        let with_rail = config.faults.rail_v.is_some();
+        for (count, name) in flagged.iter().zip(["NON_FINITE", "SATURATED", "FLAT"]) {
+            assert_eq!(
+                *count >= channels,
+                name != "SATURATED" || with_rail,
+                "{name} raised {count} times in {channels} channels ({kernel:?})"
+            );
         }
     }
 }
