@@ -7,12 +7,12 @@
 //! Binaries need no target flag and run on any x86-64.
 //!
 //! Bit for bit the chain of [`ChannelChain`], channel by channel: every section runs the very
-//! recurrence of biquad's `DirectForm2Transposed::run`, operation for operation and without
-//! FMA, on coefficients rounded by the same function, and the fault check runs
-//! [`FaultDetector::check`](crate::FaultDetector::check) itself whenever a sample could raise
-//! or hold a flag. Neither kernel enables FMA, so both round alike; the tests of this module
-//! check every envelope, excitation and flag of both against independent [`ChannelChain`]s.
-//! [`ChannelChain`] stays the single-channel API and the reference.
+//! recurrence of biquad's `DirectForm2Transposed::run`, operation for operation, on
+//! coefficients rounded by the same function (neither kernel enables FMA, so both round
+//! alike), and the fault check runs [`FaultDetector::check`](crate::FaultDetector::check)
+//! itself whenever a sample could raise or hold a flag. The tests of this module check every
+//! envelope, excitation and flag of every kernel the CPU has against independent
+//! [`ChannelChain`]s. [`ChannelChain`] stays the single-channel API and the reference.
 //!
 //! # Examples
 //!
@@ -332,8 +332,7 @@ impl<T: Sample> ChainBank<T> {
     }
 
     /// [`process`](Self::process) for the build's target. On x86-64 (SSE2): 8 `f32` or 4
-    /// `f64` per group, two registers per operation, which measured faster than one (too
-    /// little work per group to hide the section recurrences) or four.
+    /// `f64` per group, two registers per operation, which measured faster than one or four.
     #[inline(always)]
     fn process_baseline(&mut self, raw: &[T]) {
         if core::mem::size_of::<T>() == 4 {
