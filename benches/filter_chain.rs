@@ -4,7 +4,7 @@
 //!
 //! Two rows per case: `channel_chain` runs one `ChannelChain` per channel (the biquad-based
 //! reference), `bank` one `ChainBank` for all channels (several channels per SIMD
-//! instruction, bit-equal to the former).
+//! instruction, bit-equal to the former; its AVX2 kernel where the CPU has AVX2, else SSE2).
 //!
 //! Run: `cargo bench --bench filter_chain`. Criterion reports time per frame of 32 samples ×
 //! N channels; the throughput line gives channel-samples per second.
