@@ -276,10 +276,17 @@ fn run_scenario(
         .collect::<anyhow::Result<Vec<_>>>()?;
     let baseline = baseline.finish()?;
 
+    // The IPC ping runs after the node has stopped. The busy-polling subscriber gets the
+    // node's core, free now, and its pinger the other one (the hog's under --load): busy
+    // polling measures IPC only when the poller owns a core, as it does on a real-time
+    // system. The event-woken pair is left to the scheduler, which wakes the subscriber on
+    // the pinger's core; pinned apart, each wake-up crosses cores, and waking a halted vCPU
+    // costs this VM ~45 µs (measured), which is the hypervisor, not the IPC.
     let (ping_busy, ping_event) = if scenario.with_ping {
         let half = options.seconds / 2.0;
         let ping_service = format!("{prefix}/ping");
-        let ping = |wake: &str| -> anyhow::Result<ProcessReport> {
+        let ping = |wake: &str, cpus: (&str, &str)| -> anyhow::Result<ProcessReport> {
+            let (subscriber_cpu, pinger_cpu) = cpus;
             let subscriber = RoleProcess::spawn(
                 "ping subscriber",
                 &role(
@@ -291,16 +298,25 @@ fn run_scenario(
                         wake,
                         "--stream",
                         "ping",
+                        "--cpu",
+                        subscriber_cpu,
                     ],
                 ),
             )?;
-            let pinger =
-                RoleProcess::spawn("pinger", &role("pinger", &["--service", &ping_service]))?;
+            let pinger = RoleProcess::spawn(
+                "pinger",
+                &role("pinger", &["--service", &ping_service, "--cpu", pinger_cpu]),
+            )?;
             std::thread::sleep(Duration::from_secs_f64(half));
             pinger.finish()?;
             subscriber.finish()
         };
-        (Some(ping("busy")?), Some(ping("event")?))
+        let node_core = node_cpu.to_string();
+        let unpinned = "-1";
+        (
+            Some(ping("busy", (&node_core, &hog_cpu))?),
+            Some(ping("event", (unpinned, unpinned))?),
+        )
     } else {
         (None, None)
     };

@@ -34,7 +34,7 @@ pub enum BenchRole {
     /// A controller: receives TorqueSamples and records their latency.
     Subscriber(SubscriberArgs),
     /// Publishes TorqueSamples stamped with their send time, 1 kHz, to measure IPC alone.
-    Pinger(ServiceArg),
+    Pinger(PingerArgs),
     /// The bare loop: sleeps to absolute 1 ms deadlines and records its wake-up lateness.
     Baseline(CpuArg),
     /// Spins on one core (the `--load` hog).
@@ -82,12 +82,18 @@ pub struct SubscriberArgs {
     pub wake: Wake,
     #[arg(long, value_enum)]
     pub stream: Stream,
+    /// Core to pin to; -1 = none.
+    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
+    pub cpu: i32,
 }
 
 #[derive(Debug, Args)]
-pub struct ServiceArg {
+pub struct PingerArgs {
     #[arg(long)]
     pub service: String,
+    /// Core to pin to; -1 = none.
+    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
+    pub cpu: i32,
 }
 
 #[derive(Debug, Args)]
@@ -103,7 +109,7 @@ pub fn run(args: BenchRoleArgs) -> anyhow::Result<()> {
     let report = match args.role {
         BenchRole::EmgSource(a) => emg_source(&a)?,
         BenchRole::Subscriber(a) => subscriber(&a)?,
-        BenchRole::Pinger(a) => pinger(&a.service)?,
+        BenchRole::Pinger(a) => pinger(&a)?,
         BenchRole::Baseline(a) => baseline(a.cpu),
         BenchRole::Hog(a) => hog(a.cpu),
         BenchRole::Node(a) => super::instrumented_node::run(&a)?,
@@ -200,6 +206,7 @@ fn emg_source(args: &EmgSourceArgs) -> anyhow::Result<ProcessReport> {
 /// Records, per received sample, `receive - t_ns` (`latency_ns`) and for the node stream the
 /// age of the newest EMG sample at reception (`emg_age_ns`), plus lost samples (gaps in `seq`).
 fn subscriber(args: &SubscriberArgs) -> anyhow::Result<ProcessReport> {
+    pin(args.cpu);
     let (node, _) = create_node("rt-node-bench-subscriber")?;
     let input =
         InputSubscriber::<TorqueSample>::create(&node, &args.service, &ServiceSettings::TORQUE)?;
@@ -250,11 +257,12 @@ fn subscriber(args: &SubscriberArgs) -> anyhow::Result<ProcessReport> {
     Ok(report)
 }
 
-fn pinger(service: &str) -> anyhow::Result<ProcessReport> {
+fn pinger(args: &PingerArgs) -> anyhow::Result<ProcessReport> {
+    pin(args.cpu);
     let (node, _) = create_node("rt-node-bench-pinger")?;
     let publisher = NotifyingPublisher::<TorqueSample>::create(
         &node,
-        service,
+        &args.service,
         &ServiceSettings::TORQUE,
         PublisherRole::Exclusive,
     )?;
