@@ -182,7 +182,9 @@ fn run_scenario(
     let emg_service = format!("{prefix}/emg/raw");
     let joint_service = format!("{prefix}/elbow/joint_state");
     let torque_service = format!("{prefix}/elbow/torque");
-    // The node and the bare loop on core 0, the hog on the last core ("the other core").
+    // The node and the bare loop on core 0; everything else (EMG source, subscribers, the hog
+    // under --load) on the last core, so that the measured core sees only the node and its
+    // baseline, as an isolated core on a real-time system would.
     let node_cpu = 0;
     let hog_cpu = cpu_count().saturating_sub(1).to_string();
     let config_path = work_dir.join(format!("{}.toml", prefix.replace('/', "_")));
@@ -226,6 +228,8 @@ fn run_scenario(
                         "event",
                         "--stream",
                         "node",
+                        "--cpu",
+                        &hog_cpu,
                     ],
                 ),
             )
@@ -244,6 +248,8 @@ fn run_scenario(
                 &scenario.channels.to_string(),
                 "--rate-hz",
                 &scenario.emg_rate_hz.to_string(),
+                "--cpu",
+                &hog_cpu,
             ],
         ),
     )?;

@@ -54,6 +54,9 @@ pub struct EmgSourceArgs {
     /// EMG sample rate; a multiple of 1000 Hz up to 32 kHz (one frame per millisecond).
     #[arg(long, default_value_t = 2000)]
     pub rate_hz: u32,
+    /// Core to pin to; -1 = none.
+    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
+    pub cpu: i32,
 }
 
 /// How the subscriber learns that a sample is there.
@@ -148,6 +151,7 @@ fn emg_source(args: &EmgSourceArgs) -> anyhow::Result<ProcessReport> {
         "--rate-hz {}: must be a multiple of 1000 from 1000 to 32000",
         args.rate_hz
     );
+    pin(args.cpu);
     let samples_per_frame = (args.rate_hz / 1000) as usize;
     let sample_period_ns = 1_000_000_000 / u64::from(args.rate_hz);
     let (node, _) = create_node("rt-node-bench-emg")?;
