@@ -303,7 +303,7 @@ fn baseline(cpu: i32) -> ProcessReport {
     while !shutdown::requested() {
         let scheduled_ns = schedule.scheduled_ns();
         // The node's rule (rt::tick_loop): an overdue tick has no wake-up to measure.
-        let catching_up = monotonic_now_ns() >= scheduled_ns;
+        let catching_up = schedule.is_catch_up(monotonic_now_ns());
         sleep_until_ns(scheduled_ns);
         let woke_ns = monotonic_now_ns();
         if catching_up {

@@ -40,6 +40,12 @@ impl TickSchedule {
         self.scheduled_ns() + self.period_ns
     }
 
+    /// Whether the current tick is already due at `now_ns`, before any sleep: a catch-up tick
+    /// after a stall, which runs at once and has no wake-up to measure.
+    pub fn is_catch_up(&self, now_ns: u64) -> bool {
+        now_ns >= self.scheduled_ns()
+    }
+
     /// Whether the current tick, finishing at `now_ns`, missed its deadline (OVERRUN).
     pub fn is_overrun(&self, now_ns: u64) -> bool {
         now_ns > self.deadline_ns()
@@ -74,6 +80,13 @@ mod tests {
         assert_eq!(sut.advance(5 * MS + 900_000), 0);
         assert_eq!(sut.scheduled_ns(), 6 * MS);
         assert_eq!(sut.deadline_ns(), 7 * MS);
+    }
+
+    #[test]
+    fn a_tick_already_due_before_sleeping_is_a_catch_up() {
+        let sut = TickSchedule::new(5 * MS, MS);
+        assert!(!sut.is_catch_up(5 * MS - 1), "still ahead: the loop sleeps");
+        assert!(sut.is_catch_up(5 * MS));
     }
 
     #[test]

@@ -268,7 +268,7 @@ fn run_ticks<P: TickPipeline>(
     while !stop.load(Ordering::Relaxed) && config.max_ticks.is_none_or(|max| seq < max) {
         let scheduled_ns = schedule.scheduled_ns();
         // vDSO clock read: no syscall, no lock.
-        let catching_up = monotonic_now_ns() >= scheduled_ns;
+        let catching_up = schedule.is_catch_up(monotonic_now_ns());
         // The one intended blocking call: clock_nanosleep to the tick's absolute start time.
         sleep_until_ns(scheduled_ns);
         let woke_ns = monotonic_now_ns();
