@@ -1,6 +1,7 @@
 //! ns per input sample of the whole per-channel chain (fault check, band-pass, rectification,
 //! envelope, MVC normalisation) for 6 and 16 channels, f32 and f64, at 2 kHz. Frames of 32
-//! samples arrive sample-major, as in `EmgFrame`. Target: ≤ 3 ns per channel-sample.
+//! samples arrive sample-major, as in `EmgFrame`: the bank gets each sample as the node hands
+//! it over, a row padded to the frame's 16 channels. Target: ≤ 3 ns per channel-sample.
 //!
 //! Two rows per case: `channel_chain` runs one `ChannelChain` per channel (the biquad-based
 //! reference), `bank` one `ChainBank` for all channels (several channels per SIMD
@@ -18,6 +19,21 @@ const FRAME: usize = 32;
 fn frame<T: Sample>(channels: usize) -> Vec<T> {
     (0..FRAME * channels)
         .map(|i| T::from_f64(1e-4 * ((i as f64) * 0.37).sin()))
+        .collect()
+}
+
+/// Row width of an `EmgFrame` (its `MAX_CHANNELS`): the rows the node hands the bank.
+const ROW: usize = 16;
+
+/// The same samples in rows of [`ROW`] values, zero past `channels`, as in an `EmgFrame`.
+fn padded_rows<T: Sample>(samples: &[T], channels: usize) -> Vec<T> {
+    samples
+        .chunks_exact(channels)
+        .flat_map(|row| {
+            let mut padded = vec![T::zero(); ROW];
+            padded[..channels].copy_from_slice(row);
+            padded
+        })
         .collect()
 }
 
@@ -47,22 +63,19 @@ fn bench_type<T: Sample>(c: &mut Criterion, type_name: &str) {
             },
         );
         let mut bank = ChainBank::<T>::new(&config, FS_HZ, channels).unwrap();
-        group.bench_with_input(
-            BenchmarkId::new("bank", channels),
-            &samples,
-            |b, samples| {
-                b.iter(|| {
-                    let mut sum = T::zero();
-                    for row in samples.chunks_exact(channels) {
-                        bank.process(row);
-                        for &u in bank.excitations() {
-                            sum = sum + u;
-                        }
+        let padded = padded_rows(&samples, channels);
+        group.bench_with_input(BenchmarkId::new("bank", channels), &padded, |b, samples| {
+            b.iter(|| {
+                let mut sum = T::zero();
+                for row in samples.chunks_exact(ROW) {
+                    bank.process(row);
+                    for &u in bank.excitations() {
+                        sum = sum + u;
                     }
-                    black_box(sum)
-                })
-            },
-        );
+                }
+                black_box(sum)
+            })
+        });
     }
     group.finish();
 }

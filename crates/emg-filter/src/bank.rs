@@ -317,7 +317,9 @@ impl<T: Sample> ChainBank<T> {
 
     /// Runs one raw sample (volts) of every channel through every stage: `raw[c]` is channel
     /// c; a channel beyond `raw.len()` gets NaN (it is missing: a NON_FINITE fault), entries
-    /// beyond the channel count are ignored. Never fails, never allocates; read the results
+    /// beyond the channel count are ignored. A row padded to [`MAX_BANK_CHANNELS`] (as an
+    /// `EmgFrame` row is) is the fastest: every group is one load. Never fails, never
+    /// allocates; read the results
     /// with [`envelopes`](Self::envelopes), [`excitations`](Self::excitations) and
     /// [`faults`](Self::faults).
     #[inline]
@@ -414,10 +416,14 @@ fn group_input<T: Sample, const L: usize>(
     source: &PerChannel<usize>,
 ) -> [T; L] {
     let first = g * L;
-    if first + L <= channels {
-        if let Some(Ok(lanes)) = raw.get(first..first + L).map(<[T; L]>::try_from) {
+    if let Some(Ok(lanes)) = raw.get(first..first + L).map(<[T; L]>::try_from) {
+        if first + L <= channels {
             return lanes;
         }
+        // A partial group read from a padded row (as an `EmgFrame` row is): one load, then
+        // the lanes past the count take the last channel, as `source` says.
+        let last = raw[channels - 1];
+        return core::array::from_fn(|l| if first + l < channels { lanes[l] } else { last });
     }
     let source = &source.0.as_chunks::<L>().0[g];
     if raw.len() >= channels {

@@ -286,15 +286,16 @@ impl Pipeline {
         self.follow_stream(frame);
         let first_sample = self.stream.map_or(0, |s| s.samples);
         let channels = frame.channels_in_use();
-        // A mapped channel the frame does not carry gets NaN from the bank: a fault.
         let carried = channels.min(self.bank.channels());
         for s in 0..n_samples {
             let row = &frame.samples[s * MAX_CHANNELS..][..carried];
-            let mut raw = [0.0; MAX_CHANNELS];
+            // A whole padded row, so the bank loads its groups in one piece; a mapped channel
+            // the frame does not carry stays NaN: a fault.
+            let mut raw = [f64::NAN; MAX_CHANNELS];
             for (x, &v) in raw.iter_mut().zip(row) {
                 *x = f64::from(v);
             }
-            self.bank.process(&raw[..carried]);
+            self.bank.process(&raw);
             let outputs = self.bank.envelopes().iter().zip(self.bank.faults());
             for (c, (&envelope, &faults)) in outputs.enumerate() {
                 if self.channel_used[c] {

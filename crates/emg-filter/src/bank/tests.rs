@@ -142,13 +142,16 @@ fn bits<T: Sample>(x: T) -> u64 {
 
 /// Runs the signal through a bank and through one chain per channel; from sample
 /// `short_from` on, the bank is given one value fewer (the last channel goes missing) and
-/// that channel's chain gets NaN. Returns how many channel-samples raised each flag.
+/// that channel's chain gets NaN. Before that, with `padded`, the bank gets rows of
+/// [`MAX_BANK_CHANNELS`] values with NaN past the channel count, as a padded `EmgFrame` row
+/// would carry: they must change nothing. Returns how many channel-samples raised each flag.
 fn assert_bank_matches<T: Sample>(
     kernel: Kernel,
     config: &ChainConfig,
     fs_hz: f64,
     channels: usize,
     short_from: usize,
+    padded: bool,
 ) -> [usize; 3] {
     let mut bank = ChainBank::<T>::new(config, fs_hz, channels).unwrap();
     bank.kernel = kernel;
@@ -167,7 +170,13 @@ fn assert_bank_matches<T: Sample>(
         } else {
             channels
         };
-        bank.process(&raw[..given]);
+        if padded && given == channels {
+            let mut row = [T::nan(); MAX_BANK_CHANNELS];
+            row[..channels].copy_from_slice(&raw);
+            bank.process(&row);
+        } else {
+            bank.process(&raw[..given]);
+        }
         for (c, chain) in chains.iter_mut().enumerate() {
             let x = if c < given { raw[c] } else { T::nan() };
             let expected = chain.process(x);
@@ -214,8 +223,8 @@ fn bank_matches_channel_chains<T: Sample>() {
 }
 
 fn bank_matches_with<T: Sample>(kernel: Kernel, config: &ChainConfig, fs_hz: f64) {
-    for channels in [1, 6, 16] {
-        let flagged = assert_bank_matches::<T>(kernel, config, fs_hz, channels, 5000);
+    for (channels, padded) in [(1, false), (1, true), (6, false), (6, true), (16, false)] {
+        let flagged = assert_bank_matches::<T>(kernel, config, fs_hz, channels, 5000, padded);
         // Guard: the comparison covered every fault path the configuration has, in every
         // channel (no rail, no saturation).
         let with_rail = config.faults.rail_v.is_some();
