@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use rt_node::ipc::ServiceSettings;
 use rt_node::messages::{status, TorqueSample};
-use support::{port_counts, stream_tick, test_node, torque_tap, TestEnv, NS_PER_MS};
+use support::{port_counts, stream_tick, test_node, torque_tap, Proc, Tap, TestEnv, NS_PER_MS};
 
 /// `[limits] emg_timeout_ms` of the default config.
 const EMG_TIMEOUT_NS: u64 = 20 * NS_PER_MS;
@@ -23,6 +23,18 @@ const WAIT: Duration = Duration::from_secs(15);
 
 fn is_valid(s: &TorqueSample) -> bool {
     s.status & status::VALID != 0
+}
+
+/// Starts `rt-node run` and waits until `tap` holds `samples` samples in all, i.e. the new
+/// node is heard; fails with the node's stderr otherwise.
+fn start_run(env: &mut TestEnv, label: &str, tap: &mut Tap<TorqueSample>, samples: usize) -> Proc {
+    let run = env.spawn(label, &["run"]);
+    assert!(
+        tap.poll_until(WAIT, |r| r.len() >= samples),
+        "{label} was not heard: {}",
+        run.stderr_text()
+    );
+    run
 }
 
 /// Asserts the samples have contiguous seq (none lost between node and subscriber).
@@ -41,12 +53,7 @@ fn killed_replay_fails_safe_in_time_and_a_new_replay_makes_it_valid_again() {
     let input = input.to_str().unwrap();
     let node = test_node("replay_kill");
     let mut tap = torque_tap(&node, &env);
-    let mut run = env.spawn("run", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| !r.is_empty()),
-        "{}",
-        run.stderr_text()
-    );
+    let mut run = start_run(&mut env, "run", &mut tap, 1);
 
     // (a) a replay that is SIGKILLed while it streams.
     let mut replay = env.spawn("replay1", &["replay", "--input", input, "--loop"]);
@@ -154,12 +161,7 @@ fn killed_subscriber_leaves_the_node_alone_and_its_ports_are_removed() {
     let mut env = TestEnv::new("sub_kill");
     let node = test_node("sub_kill");
     let mut tap = torque_tap(&node, &env);
-    let mut run = env.spawn("run", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| !r.is_empty()),
-        "{}",
-        run.stderr_text()
-    );
+    let mut run = start_run(&mut env, "run", &mut tap, 1);
     let out = env.path("killed.rtn");
     let mut record = env.spawn("record", &["record", "--output", out.to_str().unwrap()]);
     let counts =
@@ -229,12 +231,7 @@ fn nan_on_one_channel_flags_channel_fault_and_changes_only_that_muscle() {
     let node = test_node("nan");
     let mut tap = torque_tap(&node, &env);
     let mut emg = support::emg_tap(&node, &env);
-    let run = env.spawn("run", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| !r.is_empty()),
-        "{}",
-        run.stderr_text()
-    );
+    let _run = start_run(&mut env, "run", &mut tap, 1);
     assert!(support::wait_for(WAIT, || {
         port_counts::<rt_node::messages::EmgFrame>(&node, &env.emg_service, &ServiceSettings::EMG).0
             == 2
@@ -322,22 +319,12 @@ fn a_subscriber_that_stays_hears_a_killed_and_restarted_node_from_seq_0() {
     let mut env = TestEnv::new("node_restart");
     let node = test_node("node_restart");
     let mut tap = torque_tap(&node, &env);
-    let mut run = env.spawn("run1", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| r.len() >= 100),
-        "{}",
-        run.stderr_text()
-    );
+    let mut run = start_run(&mut env, "run1", &mut tap, 100);
     run.kill();
     tap.poll_for(Duration::from_millis(50));
     let before = tap.received.len();
     let last_seq = tap.received.last().unwrap().seq;
-    let mut run2 = env.spawn("run2", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| r.len() >= before + 100),
-        "the restarted node was not heard: {}",
-        run2.stderr_text()
-    );
+    let mut run2 = start_run(&mut env, "run2", &mut tap, before + 100);
     let after = &tap.received[before..];
     eprintln!(
         "old node up to seq {last_seq}; restarted node heard from seq {} ({} samples)",
@@ -356,12 +343,7 @@ fn a_second_node_on_the_same_services_is_refused_and_the_first_keeps_running() {
     let mut env = TestEnv::new("second_run");
     let node = test_node("second_run");
     let mut tap = torque_tap(&node, &env);
-    let mut first = env.spawn("run1", &["run"]);
-    assert!(
-        tap.poll_until(WAIT, |r| !r.is_empty()),
-        "{}",
-        first.stderr_text()
-    );
+    let mut first = start_run(&mut env, "run1", &mut tap, 1);
     let mut second = env.spawn("run2", &["run"]);
     let code = second.wait(WAIT).code();
     let stderr = second.stderr_text();
