@@ -18,29 +18,18 @@ struct Sweep {
 
 fn read_sweep() -> Option<Sweep> {
     let path = common::shared_file("reference/opensim/geometry_sweep.csv")?;
-    let mut reader = csv::Reader::from_path(path).expect("sweep opens");
-    let headers = reader.headers().expect("header row").clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("{name}"))
-    };
-    let mut sweep = Sweep {
-        angles_rad: Vec::new(),
-        lengths_m: Default::default(),
-        moment_arms_m: Default::default(),
-    };
-    for record in reader.records() {
-        let record = record.expect("row");
-        let value = |name: &str| -> f64 { record[col(name)].parse().expect("number") };
-        sweep.angles_rad.push(value("elbow_angle_deg").to_radians());
-        for m in Muscle::ALL {
-            sweep.lengths_m[m.index()].push(value(&format!("{}_mtu_length_m", m.name())));
-            sweep.moment_arms_m[m.index()].push(value(&format!("{}_moment_arm_elbow_m", m.name())));
-        }
-    }
-    Some(sweep)
+    let table = common::CsvTable::read(&path);
+    let per_muscle =
+        |suffix: &str| Muscle::ALL.map(|m| table.column(&format!("{}_{suffix}", m.name())));
+    Some(Sweep {
+        angles_rad: table
+            .column("elbow_angle_deg")
+            .into_iter()
+            .map(f64::to_radians)
+            .collect(),
+        lengths_m: per_muscle("mtu_length_m"),
+        moment_arms_m: per_muscle("moment_arm_elbow_m"),
+    })
 }
 
 #[test]

@@ -18,14 +18,7 @@ fn paper_and_double_geometry_match_the_reference() {
     let Some(path) = common::shared_file("reference/paper_model/geometry_vs_angle.csv") else {
         return;
     };
-    let mut reader = csv::Reader::from_path(path).expect("reference opens");
-    let headers = reader.headers().expect("header row").clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("{name}"))
-    };
+    let table = common::CsvTable::read(&path);
     let six = [
         (Muscle::BicLong, "biceps_long"),
         (Muscle::BicShort, "biceps_short"),
@@ -40,10 +33,8 @@ fn paper_and_double_geometry_match_the_reference() {
     ];
     let mut paper = ElbowModel::new(&ModelConfig::preset(Preset::Paper, Tendon::Rigid)).unwrap();
     let mut double = ElbowModel::new(&ModelConfig::preset(Preset::Double, Tendon::Rigid)).unwrap();
-    let mut rows = 0;
-    for record in reader.records() {
-        let record = record.expect("row");
-        let value = |name: &str| -> f64 { record[col(name)].parse().expect("number") };
+    for row in 0..table.len() {
+        let value = |name: &str| table.get(row, name);
         let angle_rad = value("theta_deg").to_radians();
         for (model, keys, with_pennation) in
             [(&mut paper, &six[..], true), (&mut double, &two[..], false)]
@@ -80,7 +71,6 @@ fn paper_and_double_geometry_match_the_reference() {
                 }
             }
         }
-        rows += 1;
     }
-    assert_eq!(rows, 241, "0–120° in 0.5° steps");
+    assert_eq!(table.len(), 241, "0–120° in 0.5° steps");
 }
