@@ -190,29 +190,27 @@ mod tests {
         let mut act = Config::default().activation;
         act.shape_a = 0.0;
         let mut a = Vec::new();
-        act.model = ActivationModelKind::FirstOrder;
-        activations(
-            &drive,
-            DriveInput::Excitation,
-            &act,
-            &[1.0; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
-        assert!(a[20][0] < 0.55, "the step must take time: {}", a[20][0]);
-        assert!((a[1999][0] - 0.6).abs() < 1e-6);
-        act.model = ActivationModelKind::LloydBesier;
-        activations(
-            &drive,
-            DriveInput::Excitation,
-            &act,
-            &[1.0; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
-        assert!(a[11][0] < 0.55, "the step must take time: {}", a[11][0]);
-        assert!((a[1999][0] - 0.6).abs() < 1e-9);
+        // (model, a tick shortly after the step at tick 10, how close it settles by tick 1999)
+        for (model, rising_tick, settled_within) in [
+            (ActivationModelKind::FirstOrder, 20, 1e-6),
+            (ActivationModelKind::LloydBesier, 11, 1e-9),
+        ] {
+            act.model = model;
+            activations(
+                &drive,
+                DriveInput::Excitation,
+                &act,
+                &[1.0; 6],
+                1e-3,
+                &mut a,
+            )
+            .unwrap();
+            let rising = a[rising_tick][0];
+            assert!(
+                rising < 0.55,
+                "{model:?}: the step must take time: {rising}"
+            );
+            assert!((a[1999][0] - 0.6).abs() < settled_within, "{model:?}");
+        }
     }
 }
