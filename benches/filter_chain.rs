@@ -1,40 +1,52 @@
 //! ns per input sample of the whole per-channel chain (fault check, band-pass, rectification,
-//! envelope, MVC normalisation) for 6 and 16 channels, f32 and f64, at 2 kHz. Frames of 32
-//! samples arrive sample-major, as in `EmgFrame`: the bank gets each sample as the node hands
-//! it over, a row padded to the frame's 16 channels. Target: ≤ 3 ns per channel-sample.
+//! envelope, MVC normalisation) for 6 and 16 channels, f32 and f64, at 2 kHz, on frames of 32
+//! samples. Target: ≤ 3 ns per channel-sample.
 //!
-//! Two rows per case: `channel_chain` runs one `ChannelChain` per channel (the biquad-based
-//! reference), `bank` one `ChainBank` for all channels (several channels per SIMD
-//! instruction, bit-equal to the former; its AVX2 kernel where the CPU has AVX2, else SSE2).
+//! Three rows per case, each adding every sample's excitation of every channel to a
+//! per-channel sum (so that nothing is optimised away and no row waits on one long chain of
+//! additions):
+//! - `channel_chain`: one `ChannelChain` per channel, sample by sample (the biquad-based
+//!   reference);
+//! - `bank_frame`: one `ChainBank` for all channels, the whole frame per call, as the node
+//!   hands it a full `EmgFrame` (32 samples, as acquisition systems deliver in blocks);
+//! - `bank_tick`: the same, 2 samples per call, as the node hands over the frames of its own
+//!   sources at 2 kHz (one per 1 ms tick).
+//!
+//! The bank runs the widest kernel this CPU has (AVX-512, AVX2 or SSE2), bit-equal to the
+//! reference.
 //!
 //! Run: `cargo bench --bench filter_chain`. Criterion reports time per frame of 32 samples ×
 //! N channels; the throughput line gives channel-samples per second.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use emg_filter::{ChainBank, ChainConfig, ChannelChain, Sample};
+use emg_filter::{ChainBank, ChainConfig, ChannelChain, Sample, MAX_BANK_CHANNELS};
 
 const FS_HZ: f64 = 2000.0;
 const FRAME: usize = 32;
+/// Samples of one 1 ms tick at 2 kHz.
+const TICK: usize = 2;
 
-fn frame<T: Sample>(channels: usize) -> Vec<T> {
-    (0..FRAME * channels)
-        .map(|i| T::from_f64(1e-4 * ((i as f64) * 0.37).sin()))
+/// A frame of samples as the node hands them over: rows of `MAX_BANK_CHANNELS` values (an
+/// `EmgFrame`'s row width), zero past `channels`.
+fn frame<T: Sample>(channels: usize) -> Vec<[T; MAX_BANK_CHANNELS]> {
+    (0..FRAME)
+        .map(|s| {
+            core::array::from_fn(|c| {
+                let i = (s * channels + c) as f64;
+                T::from_f64(if c < channels {
+                    1e-4 * (i * 0.37).sin()
+                } else {
+                    0.0
+                })
+            })
+        })
         .collect()
 }
 
-/// Row width of an `EmgFrame` (its `MAX_CHANNELS`): the rows the node hands the bank.
-const ROW: usize = 16;
-
-/// The same samples in rows of [`ROW`] values, zero past `channels`, as in an `EmgFrame`.
-fn padded_rows<T: Sample>(samples: &[T], channels: usize) -> Vec<T> {
-    samples
-        .chunks_exact(channels)
-        .flat_map(|row| {
-            let mut padded = vec![T::zero(); ROW];
-            padded[..channels].copy_from_slice(row);
-            padded
-        })
-        .collect()
+fn add_to<T: Sample>(sums: &mut [T; MAX_BANK_CHANNELS], values: &[T]) {
+    for (sum, &u) in sums.iter_mut().zip(values) {
+        *sum = *sum + u;
+    }
 }
 
 fn bench_type<T: Sample>(c: &mut Criterion, type_name: &str) {
@@ -44,38 +56,39 @@ fn bench_type<T: Sample>(c: &mut Criterion, type_name: &str) {
             mvc_v: Some(1e-3),
             ..ChainConfig::default()
         };
-        let mut chains = vec![ChannelChain::<T>::new(&config, FS_HZ).unwrap(); channels];
-        let samples = frame::<T>(channels);
+        let rows = frame::<T>(channels);
         group.throughput(Throughput::Elements((FRAME * channels) as u64));
+        let mut chains = vec![ChannelChain::<T>::new(&config, FS_HZ).unwrap(); channels];
         group.bench_with_input(
             BenchmarkId::new("channel_chain", channels),
-            &samples,
-            |b, samples| {
+            &rows,
+            |b, rows| {
                 b.iter(|| {
-                    let mut sum = T::zero();
-                    for row in samples.chunks_exact(channels) {
-                        for (chain, &x) in chains.iter_mut().zip(row) {
-                            sum = sum + chain.process(x).excitation;
+                    let mut sums = [T::zero(); MAX_BANK_CHANNELS];
+                    for row in rows {
+                        for ((sum, chain), &x) in sums.iter_mut().zip(&mut chains).zip(row) {
+                            *sum = *sum + chain.process(x).excitation;
                         }
                     }
-                    black_box(sum)
+                    black_box(sums)
                 })
             },
         );
-        let mut bank = ChainBank::<T>::new(&config, FS_HZ, channels).unwrap();
-        let padded = padded_rows(&samples, channels);
-        group.bench_with_input(BenchmarkId::new("bank", channels), &padded, |b, samples| {
-            b.iter(|| {
-                let mut sum = T::zero();
-                for row in samples.chunks_exact(ROW) {
-                    bank.process(row);
-                    for &u in bank.excitations() {
-                        sum = sum + u;
+        for (name, per_call) in [("bank_frame", FRAME), ("bank_tick", TICK)] {
+            let mut bank = ChainBank::<T>::new(&config, FS_HZ, channels).unwrap();
+            group.bench_with_input(BenchmarkId::new(name, channels), &rows, |b, rows| {
+                b.iter(|| {
+                    let mut sums = [T::zero(); MAX_BANK_CHANNELS];
+                    for call in rows.chunks(per_call) {
+                        bank.process_rows(call);
+                        for row in bank.rows() {
+                            add_to(&mut sums, row.excitations);
+                        }
                     }
-                }
-                black_box(sum)
-            })
-        });
+                    black_box(sums)
+                })
+            });
+        }
     }
     group.finish();
 }

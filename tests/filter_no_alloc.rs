@@ -1,19 +1,22 @@
-//! The whole per-sample path — fault check, chain (per channel and as a `ChainBank`), MVC,
-//! activation, tick hand-off — allocates nothing once built, for 6 and 16 channels in f32 and
-//! f64.
+//! The whole per-sample path — fault check, chain (per channel and as a `ChainBank`, one
+//! sample or a tick's rows per call), MVC, activation, tick hand-off — allocates nothing once
+//! built, for 6 and 16 channels in f32 and f64.
 
 use emg_elbow_suite::counting_alloc::{thread_allocations, CountingAllocator};
 use emg_filter::{
     Activation, ActivationConfig, ChainBank, ChainConfig, ChannelChain, FaultConfig,
     FirstOrderParams, LloydBesierParams, MvcNormalizer, NotchConfig, Sample, TickClock,
+    MAX_BANK_CHANNELS, MAX_BANK_ROWS,
 };
 
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 /// Runs `seconds` of synthetic EMG (with a NaN and a saturated stretch, so the fault paths run
-/// too) through `N` channels, once per channel and once as a bank, and three muscles per
-/// channel, and returns the allocations made during the run.
+/// too) through `N` channels, once per channel, once as a bank with a notch one sample per
+/// call, and once as a bank of the default chain (the kernel that keeps its states in
+/// registers) a tick's rows per call, and three muscles per channel, and returns the
+/// allocations made during the run.
 fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u64 {
     let config = ChainConfig {
         notch: Some(NotchConfig {
@@ -29,6 +32,12 @@ fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u
     };
     let mut chains = [ChannelChain::<T>::new(&config, fs_hz).unwrap(); N];
     let mut bank = ChainBank::<T>::new(&config, fs_hz, N).unwrap();
+    let default_chain = ChainConfig {
+        notch: None,
+        ..config
+    };
+    let mut default_bank = ChainBank::<T>::new(&default_chain, fs_hz, N).unwrap();
+    let mut tick_rows = [[T::nan(); MAX_BANK_CHANNELS]; MAX_BANK_ROWS];
     let mut raw = [T::zero(); N];
     let normalizer = MvcNormalizer::<T>::new(0.8e-3).unwrap();
     let models = [
@@ -51,6 +60,7 @@ fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u
     let mut next_sample = 0u64;
     for tick in 0..seconds * 1000 {
         let due = clock.samples_through_tick(tick);
+        let mut in_tick = 0;
         while next_sample < due {
             let n = next_sample as f64;
             let x = match next_sample {
@@ -68,7 +78,15 @@ fn allocations_per_run<T: Sample, const N: usize>(fs_hz: f64, seconds: u64) -> u
             for (&u, faults) in bank.excitations().iter().zip(bank.faults()) {
                 checksum = checksum + u + T::from_f64(f64::from(faults.bits()));
             }
+            tick_rows[in_tick][..N].copy_from_slice(&raw);
+            in_tick += 1;
             next_sample += 1;
+        }
+        default_bank.process_rows(&tick_rows[..in_tick]);
+        for row in default_bank.rows() {
+            for (&u, faults) in row.excitations.iter().zip(row.faults) {
+                checksum = checksum + u + T::from_f64(f64::from(faults.bits()));
+            }
         }
         // One channel drives three muscles, each with its own MVC and activation state.
         for (muscles, &envelope) in activations.iter_mut().zip(&latest_envelope) {
@@ -88,6 +106,8 @@ fn six_and_sixteen_channels_allocate_nothing_per_sample() {
     assert_eq!(allocations_per_run::<f64, 6>(2148.1481, 2), 0);
     assert_eq!(allocations_per_run::<f32, 16>(4000.0, 1), 0);
     assert_eq!(allocations_per_run::<f64, 16>(1926.0, 1), 0);
+    // 10 rows per tick: in f64 the AVX-512 kernel takes calls of 4 rows or more.
+    assert_eq!(allocations_per_run::<f64, 6>(10_000.0, 1), 0);
 }
 
 #[test]

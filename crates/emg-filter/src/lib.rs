@@ -53,7 +53,7 @@ pub use activation::{
     paper_eq4, Activation, ActivationConfig, ActivationError, FirstOrderActivation,
     FirstOrderParams, LloydBesierActivation, LloydBesierParams, MAX_DELAY_TICKS, TICK_S,
 };
-pub use bank::{BankError, ChainBank, MAX_BANK_CHANNELS};
+pub use bank::{BankError, BankRow, ChainBank, MAX_BANK_CHANNELS, MAX_BANK_ROWS};
 pub use butterworth::{butter, Band, DesignError, Sos, MAX_ORDER, MAX_SECTIONS};
 pub use chain::{
     ChainConfig, ChainError, ChannelChain, FilterSpec, NotchConfig, StageOutput,

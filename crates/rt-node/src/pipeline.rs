@@ -25,7 +25,9 @@ use crate::calibrate::envelope::chain_config;
 use crate::calibrate::params::scaled_muscles;
 use crate::config::{ActivationModelKind, Config, PresetName};
 use crate::ipc::ServiceSettings;
-use crate::messages::{status, EmgFrame, JointState, TorqueSample, MAX_CHANNELS};
+use crate::messages::{
+    status, EmgFrame, JointState, TorqueSample, MAX_CHANNELS, MAX_SAMPLES_PER_FRAME,
+};
 use crate::presets::model_config;
 
 const NS_PER_MS: u64 = 1_000_000;
@@ -161,6 +163,8 @@ pub struct Pipeline {
     /// The chain of every channel up to the highest one mapped to a muscle, run side by side
     /// (bit for bit one `ChannelChain` per channel).
     bank: ChainBank<f64>,
+    /// The samples of the frame being filtered, as the bank's rows.
+    frame_rows: [[f64; MAX_CHANNELS]; MAX_SAMPLES_PER_FRAME],
     /// Channel that drives each muscle.
     muscle_channel: [usize; N_MUSCLES],
     channel_used: [bool; MAX_CHANNELS],
@@ -235,6 +239,7 @@ impl Pipeline {
             chain_config,
             activation_config,
             bank,
+            frame_rows: [[f64::NAN; MAX_CHANNELS]; MAX_SAMPLES_PER_FRAME],
             muscle_channel,
             channel_used,
             mvc,
@@ -284,19 +289,31 @@ impl Pipeline {
         }
         self.emg_arrival_ns = Some(arrival_ns);
         self.follow_stream(frame);
-        let first_sample = self.stream.map_or(0, |s| s.samples);
-        let channels = frame.channels_in_use();
-        let carried = channels.min(self.bank.channels());
-        for s in 0..n_samples {
-            let row = &frame.samples[s * MAX_CHANNELS..][..carried];
-            // A whole padded row, so the bank loads its groups in one piece; a mapped channel
-            // the frame does not carry stays NaN: a fault.
-            let mut raw = [f64::NAN; MAX_CHANNELS];
-            for (x, &v) in raw.iter_mut().zip(row) {
+        let Some(first_sample) = self.stream.map(|s| s.samples) else {
+            // No stream (a rate the filters cannot be designed for): nothing to filter.
+            return;
+        };
+        // Whole padded rows, so the bank loads its groups in one piece; a mapped channel the
+        // frame does not carry is NaN: a fault.
+        let carried = frame.channels_in_use().min(self.bank.channels());
+        let rows = &mut self.frame_rows[..n_samples];
+        for (row, samples) in rows
+            .iter_mut()
+            .zip(frame.samples.chunks_exact(MAX_CHANNELS))
+        {
+            *row = [f64::NAN; MAX_CHANNELS];
+            for (x, &v) in row.iter_mut().zip(&samples[..carried]) {
                 *x = f64::from(v);
             }
-            self.bank.process(&raw);
-            let outputs = self.bank.envelopes().iter().zip(self.bank.faults());
+        }
+        // The whole frame in one call (the bank keeps its filter states in registers from one
+        // sample to the next), then every sample's outputs in turn.
+        self.bank.process_rows(rows);
+        for s in 0..n_samples {
+            let Some(row) = self.bank.row(s) else {
+                break;
+            };
+            let outputs = row.envelopes.iter().zip(row.faults);
             for (c, (&envelope, &faults)) in outputs.enumerate() {
                 if self.channel_used[c] {
                     self.envelope[c] = envelope;

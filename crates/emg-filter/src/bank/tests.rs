@@ -1,9 +1,10 @@
 //! Tests of [`ChainBank`]: construction errors, missing channels, and the bank being bit for
 //! bit one `ChannelChain` per channel: every envelope, excitation and fault flag of every
 //! sample is identical (compared as bits, no tolerance), with every kernel this CPU runs, in
-//! f32 and f64, for 1, 6 and 16 channels, with and without a mains notch or a rail, at 2000
-//! and 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing
-//! channels.
+//! f32 and f64, for 1, 6 and 16 channels, one sample per call and in batches of rows (1, 7,
+//! 32 and 45, past the rows a call keeps), with and without a mains notch (the latter is the
+//! default chain, whose states the AVX-512 kernel keeps in registers) or a rail, at 2000 and
+//! 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing channels.
 
 use super::*;
 use crate::{ChannelChain, FaultConfig, NotchConfig};
@@ -140,18 +141,32 @@ fn bits<T: Sample>(x: T) -> u64 {
     x.to_f64().to_bits()
 }
 
-/// Runs the signal through a bank and through one chain per channel; from sample
-/// `short_from` on, the bank is given one value fewer (the last channel goes missing) and
-/// that channel's chain gets NaN. Before that, with `padded`, the bank gets rows of
-/// [`MAX_BANK_CHANNELS`] values with NaN past the channel count, as a padded `EmgFrame` row
-/// would carry: they must change nothing. Returns how many channel-samples raised each flag.
+/// How a test hands the samples to the bank.
+#[derive(Clone, Copy, Debug)]
+enum Feed {
+    /// One [`ChainBank::process`] call per sample, with as many values as channels (one
+    /// fewer from `short_from` on: the last channel goes missing).
+    Slices,
+    /// [`ChainBank::process_rows`] with `batch` rows per call, padded with NaN past the
+    /// channel count as an `EmgFrame` row may be (it must change nothing); from `short_from`
+    /// on the last channel is NaN too.
+    Rows { batch: usize },
+}
+
+/// One channel's outputs of one sample.
+type Outputs = (u64, u64, FaultFlags);
+
+/// Runs the signal through a bank and through one chain per channel, the last channel's
+/// chain getting NaN from sample `short_from` on, and compares every output the bank keeps
+/// (with batches above [`MAX_BANK_ROWS`], those of the newest rows of each call). Returns how
+/// many channel-samples raised each flag.
 fn assert_bank_matches<T: Sample>(
     kernel: Kernel,
     config: &ChainConfig,
     fs_hz: f64,
     channels: usize,
     short_from: usize,
-    padded: bool,
+    feed: Feed,
 ) -> [usize; 3] {
     let mut bank = ChainBank::<T>::new(config, fs_hz, channels).unwrap();
     bank.kernel = kernel;
@@ -160,56 +175,89 @@ fn assert_bank_matches<T: Sample>(
         .map(|c| Noise(0x9e37_79b9 + c as u64))
         .collect();
     let mut flagged = [0; 3];
-    let mut raw = vec![T::zero(); channels];
+    let batch = match feed {
+        Feed::Slices => 1,
+        Feed::Rows { batch } => batch,
+    };
+    let mut rows = Vec::with_capacity(batch);
+    let mut expected: Vec<Vec<Outputs>> = Vec::with_capacity(batch);
     for n in 0..SAMPLES {
-        for (c, (x, noise)) in raw.iter_mut().zip(&mut noise).enumerate() {
-            *x = T::from_f64(raw_v(c, n, noise));
-        }
         let given = if n >= short_from {
             channels - 1
         } else {
             channels
         };
-        if padded && given == channels {
-            let mut row = [T::nan(); MAX_BANK_CHANNELS];
-            row[..channels].copy_from_slice(&raw);
-            bank.process(&row);
-        } else {
-            bank.process(&raw[..given]);
-        }
-        for (c, chain) in chains.iter_mut().enumerate() {
-            let x = if c < given { raw[c] } else { T::nan() };
-            let expected = chain.process(x);
-            let faults = bank.faults()[c];
-            let at = format!("{kernel:?}, {channels} channels, channel {c}, sample {n}");
-            assert_eq!(
-                bits(bank.envelopes()[c]),
-                bits(expected.envelope),
-                "envelope, {at}"
-            );
-            assert_eq!(
-                bits(bank.excitations()[c]),
-                bits(expected.excitation),
-                "excitation, {at}"
-            );
-            assert_eq!(faults, expected.faults, "faults, {at}");
-            for (count, flag) in flagged.iter_mut().zip([
-                FaultFlags::NON_FINITE,
-                FaultFlags::SATURATED,
-                FaultFlags::FLAT,
-            ]) {
-                *count += usize::from(faults.contains(flag));
+        let mut row = [T::nan(); MAX_BANK_CHANNELS];
+        for (c, (x, noise)) in row.iter_mut().zip(&mut noise).enumerate().take(channels) {
+            let v = T::from_f64(raw_v(c, n, noise));
+            if c < given {
+                *x = v;
             }
         }
+        let outputs = chains.iter_mut().zip(&row).map(|(chain, &x)| {
+            let o = chain.process(x);
+            (bits(o.envelope), bits(o.excitation), o.faults)
+        });
+        expected.push(outputs.collect());
+        rows.push(row);
+        if rows.len() < batch && n + 1 < SAMPLES {
+            continue;
+        }
+        match feed {
+            Feed::Slices => bank.process(&row[..given]),
+            Feed::Rows { .. } => bank.process_rows(&rows),
+        }
+        let kept = expected.len().min(MAX_BANK_ROWS);
+        assert_eq!(bank.rows().len(), kept, "rows kept, sample {n}");
+        let first = n + 1 - kept;
+        for (k, (got, want)) in bank
+            .rows()
+            .zip(&expected[expected.len() - kept..])
+            .enumerate()
+        {
+            assert_eq!(got.envelopes.len(), channels);
+            for (c, &(envelope, excitation, faults)) in want.iter().enumerate() {
+                let at = format!(
+                    "{kernel:?}, {feed:?}, {channels} channels, channel {c}, sample {}",
+                    first + k
+                );
+                assert_eq!(bits(got.envelopes[c]), envelope, "envelope, {at}");
+                assert_eq!(bits(got.excitations[c]), excitation, "excitation, {at}");
+                assert_eq!(got.faults[c], faults, "faults, {at}");
+            }
+        }
+        let newest = bank.rows().last().unwrap();
+        assert_eq!(newest.envelopes, bank.envelopes());
+        assert_eq!(newest.excitations, bank.excitations());
+        assert_eq!(newest.faults, bank.faults());
+        for want in &expected {
+            for &(_, _, faults) in want {
+                for (count, flag) in flagged.iter_mut().zip([
+                    FaultFlags::NON_FINITE,
+                    FaultFlags::SATURATED,
+                    FaultFlags::FLAT,
+                ]) {
+                    *count += usize::from(faults.contains(flag));
+                }
+            }
+        }
+        rows.clear();
+        expected.clear();
     }
     flagged
 }
 
-/// The baseline kernel, and AVX2 where this CPU has it.
+/// Every kernel this CPU runs.
 fn kernels() -> Vec<Kernel> {
     let mut kernels = vec![Kernel::Baseline];
-    if Kernel::detect() != Kernel::Baseline {
-        kernels.push(Kernel::detect());
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            kernels.push(Kernel::Avx2);
+        }
+        if Kernel::detect() == Kernel::Avx512 {
+            kernels.push(Kernel::Avx512);
+        }
     }
     kernels
 }
@@ -223,8 +271,18 @@ fn bank_matches_channel_chains<T: Sample>() {
 }
 
 fn bank_matches_with<T: Sample>(kernel: Kernel, config: &ChainConfig, fs_hz: f64) {
-    for (channels, padded) in [(1, false), (1, true), (6, false), (6, true), (16, false)] {
-        let flagged = assert_bank_matches::<T>(kernel, config, fs_hz, channels, 5000, padded);
+    let rows = |batch| Feed::Rows { batch };
+    for (channels, feed) in [
+        (1, Feed::Slices),
+        (1, rows(1)),
+        (6, Feed::Slices),
+        (6, rows(1)),
+        (6, rows(7)),
+        (6, rows(45)),
+        (16, Feed::Slices),
+        (16, rows(32)),
+    ] {
+        let flagged = assert_bank_matches::<T>(kernel, config, fs_hz, channels, 5000, feed);
         // Guard: the comparison covered every fault path the configuration has, in every
         // channel (no rail, no saturation).
         let with_rail = config.faults.rail_v.is_some();
@@ -232,7 +290,7 @@ fn bank_matches_with<T: Sample>(kernel: Kernel, config: &ChainConfig, fs_hz: f64
             assert_eq!(
                 *count >= channels,
                 name != "SATURATED" || with_rail,
-                "{name} raised {count} times in {channels} channels ({kernel:?})"
+                "{name} raised {count} times in {channels} channels ({kernel:?}, {feed:?})"
             );
         }
     }
