@@ -306,8 +306,8 @@ impl Pipeline {
                 *x = f64::from(v);
             }
         }
-        // The whole frame in one call (the bank keeps its filter states in registers from one
-        // sample to the next), then every sample's outputs in turn.
+        // The whole frame in one call, the bank's fastest use (`ChainBank::process_rows`), then
+        // every sample's outputs in turn.
         self.bank.process_rows(rows);
         for s in 0..n_samples {
             let Some(row) = self.bank.row(s) else {
