@@ -116,6 +116,26 @@ mod tests {
     use super::*;
     use crate::config::Config;
 
+    /// `activations` on the 1 ms tick with the same MVC for every muscle.
+    fn run(
+        drive: &[[f64; N_MUSCLES]],
+        input: DriveInput,
+        act: &ActivationConfig,
+        mvc_v: f64,
+    ) -> Vec<[f64; N_MUSCLES]> {
+        let mut activation = Vec::new();
+        activations(
+            drive,
+            input,
+            act,
+            &[mvc_v; N_MUSCLES],
+            1e-3,
+            &mut activation,
+        )
+        .unwrap();
+        activation
+    }
+
     fn ramp(n: usize) -> Vec<[f64; N_MUSCLES]> {
         (0..n)
             .map(|k| [(k + 1) as f64 / n as f64; N_MUSCLES])
@@ -127,29 +147,12 @@ mod tests {
         let mut act = Config::default().activation;
         act.shape_a = 0.0;
         let drive = ramp(10);
-        let mut a = Vec::new();
         act.delay_ms = 3.0;
-        activations(
-            &drive,
-            DriveInput::Excitation,
-            &act,
-            &[1.0; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
+        let a = run(&drive, DriveInput::Excitation, &act, 1.0);
         assert_eq!(a[5][0], drive[2][0]);
         assert_eq!(a[2][0], 0.0, "before the trial the delay line holds zeros");
         act.delay_ms = 2.5;
-        activations(
-            &drive,
-            DriveInput::Excitation,
-            &act,
-            &[1.0; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
+        let a = run(&drive, DriveInput::Excitation, &act, 1.0);
         assert!((a[5][0] - 0.5 * (drive[2][0] + drive[3][0])).abs() < 1e-15);
     }
 
@@ -159,27 +162,10 @@ mod tests {
         act.shape_a = 0.0;
         act.delay_ms = 0.0;
         let drive = vec![[0.002; N_MUSCLES]];
-        let mut a = Vec::new();
-        activations(
-            &drive,
-            DriveInput::Envelope,
-            &act,
-            &[0.004; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
+        let a = run(&drive, DriveInput::Envelope, &act, 0.004);
         assert!((a[0][3] - 0.5).abs() < 1e-15);
         act.delay_ms = 50.0;
-        activations(
-            &drive,
-            DriveInput::Activation,
-            &act,
-            &[0.004; 6],
-            1e-3,
-            &mut a,
-        )
-        .unwrap();
+        let a = run(&drive, DriveInput::Activation, &act, 0.004);
         assert_eq!(a[0][3], 0.002);
     }
 
@@ -189,22 +175,13 @@ mod tests {
         drive[..10].fill([0.0; N_MUSCLES]);
         let mut act = Config::default().activation;
         act.shape_a = 0.0;
-        let mut a = Vec::new();
         // (model, a tick shortly after the step at tick 10, how close it settles by tick 1999)
         for (model, rising_tick, settled_within) in [
             (ActivationModelKind::FirstOrder, 20, 1e-6),
             (ActivationModelKind::LloydBesier, 11, 1e-9),
         ] {
             act.model = model;
-            activations(
-                &drive,
-                DriveInput::Excitation,
-                &act,
-                &[1.0; 6],
-                1e-3,
-                &mut a,
-            )
-            .unwrap();
+            let a = run(&drive, DriveInput::Excitation, &act, 1.0);
             let rising = a[rising_tick][0];
             assert!(
                 rising < 0.55,

@@ -31,12 +31,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{AngleTrack, EmgData, LoadWarning, Recording, RecordingError};
+use crate::messages::TorqueSample;
 
 /// First bytes of every native file.
 pub const MAGIC: &[u8; 8] = b"EMGELBOW";
 /// Version of this container layout.
 pub const FORMAT_VERSION: u16 = 1;
-use crate::messages::TorqueSample;
 /// The message layouts' version (interfaces.md), which the records mirror.
 pub use crate::messages::MSG_VERSION;
 /// No frame is longer: an EMG block of 32 × 16 samples takes about 2 KiB.

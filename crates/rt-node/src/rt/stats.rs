@@ -85,7 +85,8 @@ pub struct LoopStats {
     pub ticks: AtomicU64,
     /// Ticks that finished after their deadline (published with OVERRUN).
     pub overruns: AtomicU64,
-    /// Ticks skipped after a stall of more than one period.
+    /// Ticks skipped after a stall of more than `MAX_CATCH_UP_TICKS` periods (shorter stalls
+    /// are caught up, see `catch_up_ticks`).
     pub missed_ticks: AtomicU64,
     /// Ticks already overdue when their turn came (after a stall), run at once without
     /// sleeping; they have no wake-up, so `wakeup_latency` leaves them out.
