@@ -1,5 +1,5 @@
 //! Cost of one node tick without the IPC: what the real-time thread computes per 1 ms, i.e.
-//! `NodePipeline`'s three callbacks for one joint state and one 2 kHz EmgFrame of 6 channels
+//! `LiveNode`'s three callbacks for one joint state and one 2 kHz EmgFrame of 6 channels
 //! (2 samples each), with the default configuration (arm26, compliant tendon). This is the
 //! "compute per tick" of issue 5 (target ≤ 2 µs); `rt-node bench-latency` measures the same
 //! callbacks inside the running loop, where the machine's noise adds to it.
@@ -14,11 +14,11 @@
 use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use rt_node::config::design;
 use rt_node::config::Config;
 use rt_node::messages::{status, EmgFrame, JointState, TorqueSample};
-use rt_node::node::NodePipeline;
-use rt_node::pipeline::Pipeline;
-use rt_node::rt::{TickInfo, TickPipeline};
+use rt_node::pipeline::live::LiveNode;
+use rt_node::rt::{TickHandler, TickInfo};
 
 const RATE_HZ: u32 = 2000;
 const CHANNELS: usize = 6;
@@ -41,7 +41,7 @@ impl Feeder {
         Self { frame, tick: 0 }
     }
 
-    fn step(&mut self, node: &mut NodePipeline, out: &mut TorqueSample) {
+    fn step(&mut self, node: &mut LiveNode, out: &mut TorqueSample) {
         let k = self.tick;
         let t_ns = k * NS_PER_MS;
         // Deterministic pseudo-noise of a few hundred µV, modulated slowly, per channel.
@@ -82,10 +82,10 @@ impl Feeder {
 }
 
 /// A node past its warm-up, so the timed ticks are the ones a controller uses.
-fn warm_node() -> (NodePipeline, Feeder) {
+fn warm_node() -> (LiveNode, Feeder) {
     let config = Config::default();
-    let mut node =
-        NodePipeline::new(Pipeline::new(&config, f64::from(RATE_HZ)).expect("default config"));
+    let settings = design::pipeline_settings(&config).expect("default config");
+    let mut node = LiveNode::new(&settings).expect("default config");
     let mut feeder = Feeder::new();
     let mut out = TorqueSample::default();
     for _ in 0..500 {

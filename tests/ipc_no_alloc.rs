@@ -16,7 +16,7 @@ use rt_node::ipc::{
 };
 use rt_node::messages::{EmgFrame, JointState, TorqueSample};
 use rt_node::rt::pool::{mark_current_thread_real_time, pool_stats, RtPoolAllocator};
-use rt_node::rt::{spawn_rt_loop, TickInfo, TickPipeline};
+use rt_node::rt::{spawn_rt_loop, TickHandler, TickInfo};
 
 /// The pool in front of the counting allocator: `thread_allocations` counts exactly the calls
 /// that reach the system allocator.
@@ -90,7 +90,7 @@ struct CountingPipeline {
     emg_sum_v: f64,
 }
 
-impl TickPipeline for CountingPipeline {
+impl TickHandler for CountingPipeline {
     fn on_emg_frame(&mut self, frame: &EmgFrame) {
         for s in 0..frame.samples_in_use() {
             self.emg_sum_v += frame.sample_row(s).unwrap_or(&[]).iter().sum::<f32>() as f64;

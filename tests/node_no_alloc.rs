@@ -1,4 +1,4 @@
-//! The 1 kHz loop running the REAL pipeline (`NodePipeline` over `Pipeline` with the default
+//! The 1 kHz loop running the REAL pipeline (`LiveNode` over `Pipeline` with the default
 //! config: filters, MVC, activation, Arm26 model, fail-safe policy) makes zero calls into the
 //! system allocator over 10 000 ticks, while an in-process publisher feeds 2 kHz EMG frames
 //! and joint states, including a lost frame that restarts the stream (filters redesigned, model
@@ -13,14 +13,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use emg_elbow_suite::counting_alloc::{thread_allocations, CountingAllocator};
+use rt_node::config::design;
 use rt_node::config::Config;
 use rt_node::ipc::{create_node, PublisherRole, SourcePublishers};
 use rt_node::messages::{status, EmgFrame, JointState, TorqueSample};
-use rt_node::node::NodePipeline;
-use rt_node::pipeline::Pipeline;
+use rt_node::pipeline::live::LiveNode;
 use rt_node::rt::clock::{monotonic_now_ns, sleep_until_ns};
 use rt_node::rt::pool::{pool_stats, RtPoolAllocator};
-use rt_node::rt::{spawn_rt_loop, TickInfo, TickPipeline};
+use rt_node::rt::{spawn_rt_loop, TickHandler, TickInfo};
 use rt_node::synth::{generate, SynthSpec};
 
 #[global_allocator]
@@ -35,7 +35,7 @@ const GAP_AT_FRAME: u64 = 5_000;
 /// The real pipeline, plus the loop thread's system-allocator count at tick 0 and tick TICKS,
 /// and what it published (to show the pipeline really ran).
 struct Counted {
-    node: NodePipeline,
+    node: LiveNode,
     at_first_tick: Arc<AtomicU64>,
     at_last_tick: Arc<AtomicU64>,
     /// The pool's fallbacks to the system allocator (any thread marked real-time) at tick 0
@@ -46,7 +46,7 @@ struct Counted {
     faults: u64,
 }
 
-impl TickPipeline for Counted {
+impl TickHandler for Counted {
     fn on_emg_frame(&mut self, frame: &EmgFrame) {
         self.node.on_emg_frame(frame);
     }
@@ -146,7 +146,7 @@ fn feed(config: &rt_node::rt::RtLoopConfig, stop: Arc<AtomicBool>) -> std::threa
 fn rt_loop_with_the_real_pipeline_calls_the_system_allocator_zero_times_over_10000_ticks() {
     let mut config = ipc_support::loop_config("node_no_alloc");
     config.max_ticks = Some(TICKS + 1);
-    let pipeline = Pipeline::new(&Config::default(), RATE_HZ).unwrap();
+    let settings = design::pipeline_settings(&Config::default()).unwrap();
     let at_first_tick = Arc::new(AtomicU64::new(u64::MAX));
     let at_last_tick = Arc::new(AtomicU64::new(u64::MAX));
     let fallbacks_before = pool_stats().fallbacks;
@@ -156,7 +156,7 @@ fn rt_loop_with_the_real_pipeline_calls_the_system_allocator_zero_times_over_100
     let handle = spawn_rt_loop(
         config.clone(),
         Counted {
-            node: NodePipeline::new(pipeline),
+            node: LiveNode::new(&settings).unwrap(),
             at_first_tick: at_first_tick.clone(),
             at_last_tick: at_last_tick.clone(),
             fallbacks_in_window: [0; 2],

@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use rt_node::messages::{EmgFrame, JointState, TorqueSample};
-use rt_node::rt::{spawn_rt_loop, RtLoopConfig, TickInfo, TickPipeline};
+use rt_node::rt::{spawn_rt_loop, RtLoopConfig, TickHandler, TickInfo};
 
 const STALL_AT_SEQ: u64 = 10;
 const STALL: Duration = Duration::from_millis(20);
@@ -17,7 +17,7 @@ const TICKS: u64 = 100;
 /// Blocks once, on purpose, for [`STALL`] (a test pipeline: the real one never blocks).
 struct StallingPipeline;
 
-impl TickPipeline for StallingPipeline {
+impl TickHandler for StallingPipeline {
     fn on_emg_frame(&mut self, _frame: &EmgFrame) {}
 
     fn on_tick(&mut self, tick: &TickInfo, _joint: Option<&JointState>, _out: &mut TorqueSample) {

@@ -118,7 +118,7 @@ impl Drop for InputFeeder {
 /// Torque = seq × 1 mN·m, VALID: a deterministic stream a subscriber can check value by value.
 pub struct SeqTorque;
 
-impl rt_node::rt::TickPipeline for SeqTorque {
+impl rt_node::rt::TickHandler for SeqTorque {
     fn on_emg_frame(&mut self, _frame: &EmgFrame) {}
 
     fn on_tick(

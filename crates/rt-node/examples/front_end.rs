@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, ensure, Context};
 use nms_core::{Muscle, N_MUSCLES};
-use rt_node::calibrate::envelope::chain_config;
+use rt_node::config::design::chain_config;
 use rt_node::config::Config;
 use rt_node::messages::status;
 use rt_node::recording::Recording;

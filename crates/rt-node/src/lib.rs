@@ -27,7 +27,7 @@
 //! ```
 //!
 //! The node's own side: [`ipc`] (services and ports) and [`rt`] (the 1 kHz loop into which a
-//! [`rt::TickPipeline`] plugs).
+//! [`rt::TickHandler`] plugs).
 
 pub mod bench;
 pub mod calibrate;
@@ -37,9 +37,7 @@ pub mod config;
 pub mod control;
 pub mod ipc;
 pub mod messages;
-pub mod node;
 pub mod pipeline;
-pub mod presets;
 pub mod recording;
 pub mod report;
 pub mod rt;

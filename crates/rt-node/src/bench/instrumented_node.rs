@@ -1,28 +1,23 @@
 //! The node as `rt-node run` builds it — the same [`Pipeline`] behind the same
-//! [`NodePipeline`], in the same RT loop with the same services and `[realtime]` set-up — started
+//! [`LiveNode`], in the same RT loop with the same services and `[realtime]` set-up — started
 //! by a bench role that adds what `run` does not print: the report line, with the allocation
 //! counts split at warm-up ([`NodeReporter`]) and the time the pipeline itself takes per tick
-//! ([`TimedPipeline`]). What it leaves out of `run` is the once-a-second status line and the
+//! ([`TimedTickHandler`]). What it leaves out of `run` is the once-a-second status line and the
 //! dead-node cleanup of the control plane, neither of which runs on the tick thread.
 
 use hdrhistogram::Histogram;
 
 use super::report::{nanos_histogram, NodeReporter, ProcessReport};
 use crate::cli::ConfigArgs;
-use crate::config::Config;
+use crate::config::{design, Config};
 use crate::messages::{EmgFrame, JointState, TorqueSample};
-use crate::node::NodePipeline;
-use crate::pipeline::Pipeline;
 use crate::rt::clock::monotonic_now_ns;
-use crate::rt::{spawn_rt_loop, RtLoopConfig, TickInfo, TickPipeline};
+use crate::rt::{spawn_rt_loop, TickHandler, TickInfo};
 use crate::shutdown;
 
-/// The rate the filters are designed for until the first frame says otherwise (as `run`).
-const ASSUMED_EMG_RATE_HZ: f64 = 2000.0;
-
-/// Wraps a [`TickPipeline`] and records, per tick, the time spent inside its three calls: the
+/// Wraps a [`TickHandler`] and records, per tick, the time spent inside its three calls: the
 /// pipeline alone, without the loop's receive, publish and notify.
-pub struct TimedPipeline<P> {
+pub struct TimedTickHandler<P> {
     /// Boxed: the pipeline holds ~100 KiB of filter state inline, and moving it by value into
     /// the tick thread overflows that thread's stack in unoptimised builds.
     inner: Box<P>,
@@ -32,7 +27,7 @@ pub struct TimedPipeline<P> {
     inputs_ns: u64,
 }
 
-impl<P: TickPipeline> TimedPipeline<P> {
+impl<P: TickHandler> TimedTickHandler<P> {
     pub fn new(inner: Box<P>) -> Self {
         Self {
             inner,
@@ -47,7 +42,7 @@ impl<P: TickPipeline> TimedPipeline<P> {
     }
 }
 
-impl<P: TickPipeline> TickPipeline for TimedPipeline<P> {
+impl<P: TickHandler> TickHandler for TimedTickHandler<P> {
     fn on_emg_frame(&mut self, frame: &EmgFrame) {
         // vDSO clock reads around the wrapped call.
         let start_ns = monotonic_now_ns();
@@ -74,11 +69,8 @@ impl<P: TickPipeline> TickPipeline for TimedPipeline<P> {
 /// Runs the node until SIGTERM and returns its report (`pipeline_ns` added to the loop's).
 pub fn run(args: &ConfigArgs) -> anyhow::Result<ProcessReport> {
     let config = Config::load(&args.config)?;
-    let pipeline = TimedPipeline::new(Box::new(NodePipeline::new(Pipeline::new(
-        &config,
-        ASSUMED_EMG_RATE_HZ,
-    )?)));
-    let mut loop_config = RtLoopConfig::new(&config.services, &config.realtime);
+    let (node, mut loop_config) = design::live_node(&config)?;
+    let pipeline = TimedTickHandler::new(Box::new(node));
     loop_config.node_name = "rt-node-bench-node".to_owned();
     let handle = spawn_rt_loop(loop_config, pipeline)?;
     let stats = handle.stats().clone();
@@ -105,7 +97,7 @@ mod tests {
         joints: u32,
     }
 
-    impl TickPipeline for Counting {
+    impl TickHandler for Counting {
         fn on_emg_frame(&mut self, _frame: &EmgFrame) {
             self.frames += 1;
         }
@@ -125,7 +117,7 @@ mod tests {
 
     #[test]
     fn forwards_every_call_and_records_one_time_per_tick() {
-        let mut sut = TimedPipeline::new(Box::new(Counting::default()));
+        let mut sut = TimedTickHandler::new(Box::new(Counting::default()));
         let tick = TickInfo {
             seq: 0,
             scheduled_ns: 0,

@@ -8,12 +8,10 @@
 //! that the torque error is a smooth function of `delay_ms`; at a whole number of ticks — what
 //! the service applies and what the calibration finally writes — it is the plain tick delay.
 
-use emg_filter::activation::{
-    paper_eq4, FirstOrderActivation, FirstOrderParams, LloydBesierActivation, LloydBesierParams,
-};
+use emg_filter::Activation;
 use nms_core::N_MUSCLES;
 
-use crate::config::{ActivationConfig, ActivationModelKind};
+use crate::config::{design, ActivationSection};
 
 /// How a trial's drive values enter the activation path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,54 +24,12 @@ pub enum DriveInput {
     Activation,
 }
 
-/// One muscle's activation model, stepped once per tick.
-enum Stepper {
-    Paper(f64),
-    FirstOrder(FirstOrderActivation<f64>),
-    // Boxed: its delay line makes it much larger than the others.
-    LloydBesier(Box<LloydBesierActivation<f64>>),
-}
-
-impl Stepper {
-    fn new(act: &ActivationConfig) -> Result<Self, String> {
-        Ok(match act.model {
-            ActivationModelKind::Paper => Stepper::Paper(act.shape_a),
-            ActivationModelKind::FirstOrder => Stepper::FirstOrder(
-                FirstOrderActivation::new(&FirstOrderParams {
-                    activation_time_constant: act.tau_act_s,
-                    deactivation_time_constant: act.tau_deact_s,
-                    ..FirstOrderParams::default()
-                })
-                .map_err(|e| e.to_string())?,
-            ),
-            // The delay is applied before, for every model alike.
-            ActivationModelKind::LloydBesier => Stepper::LloydBesier(Box::new(
-                LloydBesierActivation::new(&LloydBesierParams {
-                    gamma1: act.gamma1,
-                    gamma2: act.gamma2,
-                    delay_s: 0.0,
-                    shape_a: act.shape_a,
-                })
-                .map_err(|e| e.to_string())?,
-            )),
-        })
-    }
-
-    fn step(&mut self, u: f64) -> f64 {
-        match self {
-            Stepper::Paper(shape_a) => paper_eq4(u, *shape_a),
-            Stepper::FirstOrder(m) => m.step(u),
-            Stepper::LloydBesier(m) => m.step(u),
-        }
-    }
-}
-
 /// Fills `activation` (one row per tick) from `drive` for the given activation settings; fails
 /// only when the settings make no valid activation model.
 pub fn activations(
     drive: &[[f64; N_MUSCLES]],
     input: DriveInput,
-    act: &ActivationConfig,
+    act: &ActivationSection,
     mvc_v: &[f64; N_MUSCLES],
     dt_s: f64,
     activation: &mut Vec<[f64; N_MUSCLES]>,
@@ -98,9 +54,10 @@ pub fn activations(
     let delay_ticks = (act.delay_ms * 1e-3 / dt_s).max(0.0);
     let whole = delay_ticks.floor() as isize;
     let frac = delay_ticks - whole as f64;
-    let mut steppers: Vec<Stepper> = (0..N_MUSCLES)
-        .map(|_| Stepper::new(act))
-        .collect::<Result<_, _>>()?;
+    // The service's own activation model, built by the same rule (`config::design`).
+    let model =
+        Activation::<f64>::new(&design::activation_model(act)).map_err(|e| e.to_string())?;
+    let mut steppers = [model; N_MUSCLES];
     for k in 0..drive.len() as isize {
         let j = k - whole;
         activation.push(std::array::from_fn(|m| {
@@ -114,13 +71,13 @@ pub fn activations(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
+    use crate::config::{ActivationModelKind, Config};
 
     /// `activations` on the 1 ms tick with the same MVC for every muscle.
     fn run(
         drive: &[[f64; N_MUSCLES]],
         input: DriveInput,
-        act: &ActivationConfig,
+        act: &ActivationSection,
         mvc_v: f64,
     ) -> Vec<[f64; N_MUSCLES]> {
         let mut activation = Vec::new();

@@ -1,9 +1,9 @@
 //! The project's elbow model (nms-core `ElbowModel`, the service's fixed-step code) behind the
 //! calibration's [`TorqueModel`] view.
 
-use nms_core::{ElbowModel, ModelConfig, ModelError, MuscleParams, Preset, Tendon, N_MUSCLES};
+use nms_core::{ElbowModel, ModelConfig, MuscleParams, N_MUSCLES};
 
-use crate::config::{Config, PresetName, TendonName};
+use crate::config::{design, Config};
 
 use super::evaluate::TorqueModel;
 
@@ -14,20 +14,20 @@ pub struct ElbowTorqueModel {
 }
 
 impl ElbowTorqueModel {
-    /// The `[model]` preset of `config`; fails if it makes no valid model.
-    pub fn new(config: &Config) -> Result<Self, ModelError> {
-        let preset = match config.model.preset {
-            PresetName::Arm26 => Preset::Arm26,
-            PresetName::Paper => Preset::Paper,
-            PresetName::Double => Preset::Double,
-        };
-        let tendon = match config.model.tendon {
-            TendonName::Rigid => Tendon::Rigid,
-            TendonName::Compliant => Tendon::Compliant,
-        };
-        let base = ModelConfig::preset(preset, tendon);
-        ElbowModel::new(&base)?;
+    /// The `[model]` preset of `config`, built by the same rule as every other command
+    /// (`config::design`); fails if it makes no valid model.
+    pub fn new(config: &Config) -> anyhow::Result<Self> {
+        let base = design::preset_model(&config.model)?;
+        ElbowModel::new(&base).map_err(|e| anyhow::anyhow!("[model]: {e}"))?;
         Ok(Self { base })
+    }
+
+    /// The model an evaluation with candidate `muscles` runs.
+    pub fn with_muscles(&self, muscles: &[MuscleParams; N_MUSCLES]) -> ModelConfig {
+        ModelConfig {
+            muscles: *muscles,
+            ..self.base.clone()
+        }
     }
 }
 
@@ -47,9 +47,7 @@ impl TorqueModel for ElbowTorqueModel {
         activation: &[[f64; N_MUSCLES]],
         torque_nm: &mut Vec<f64>,
     ) -> Result<(), String> {
-        let mut config = self.base.clone();
-        config.muscles = *muscles;
-        let mut model = ElbowModel::new(&config).map_err(|e| e.to_string())?;
+        let mut model = ElbowModel::new(&self.with_muscles(muscles)).map_err(|e| e.to_string())?;
         torque_nm.clear();
         torque_nm.extend(
             angle_rad

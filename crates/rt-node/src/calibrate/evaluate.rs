@@ -4,10 +4,9 @@
 
 use nms_core::{MuscleParams, N_MUSCLES};
 
-use crate::config::Config;
+use crate::config::{design, Config};
 
 use super::activation_path::{activations, DriveInput};
-use super::params::scaled_muscles;
 use super::trial::Trial;
 
 /// A fixed-step elbow model as the calibration sees it: parameters in, net torque per tick out.
@@ -43,7 +42,7 @@ pub fn predict(
     scratch: &mut Scratch,
     torque_nm: &mut Vec<f64>,
 ) -> Result<(), String> {
-    let muscles = scaled_muscles(&model.preset_muscles(), config);
+    let muscles = subject_muscles(model, config);
     activations(
         &trial.drive_values,
         input,
@@ -53,6 +52,12 @@ pub fn predict(
         &mut scratch.activation,
     )?;
     model.simulate(&muscles, &trial.angle_rad, &scratch.activation, torque_nm)
+}
+
+/// The muscle parameters an evaluation of `config` runs: the preset's, `[subject]` scales
+/// applied by the same rule as the service's (`config::design::scaled_muscles`).
+pub fn subject_muscles(model: &dyn TorqueModel, config: &Config) -> [MuscleParams; N_MUSCLES] {
+    design::scaled_muscles(&model.preset_muscles(), &config.subject)
 }
 
 /// Pearson correlation of two equally long series (0 when either is constant).

@@ -432,20 +432,3 @@ fn push_per_muscle(
         });
     }
 }
-
-/// The preset's muscle parameters scaled by a configuration's `[subject]` factors.
-pub fn scaled_muscles(
-    preset_muscles: &[MuscleParams; N_MUSCLES],
-    config: &Config,
-) -> [MuscleParams; N_MUSCLES] {
-    let strength = config.subject.strength_scale.to_array();
-    let fiber = config.subject.optimal_fiber_length_scale.to_array();
-    let slack = config.subject.tendon_slack_length_scale.to_array();
-    std::array::from_fn(|i| {
-        let mut p = preset_muscles[i];
-        p.max_isometric_force *= strength[i];
-        p.optimal_fiber_length *= fiber[i];
-        p.tendon_slack_length *= slack[i];
-        p
-    })
-}

@@ -213,7 +213,7 @@ fn mtu_coupling_keeps_the_musculotendon_length_at_optimum() {
     let c = config_with(&[FreeGroup::OptimalFiberLength], 0.0);
     let space = ParamSpace::new(&c, &preset, Drive::Activation).unwrap();
     let fitted = space.to_config(&[1.1, 0.9, 1.0, 1.05, 1.0, 0.95]);
-    let scaled = params::scaled_muscles(&preset, &fitted);
+    let scaled = crate::config::design::scaled_muscles(&preset, &fitted.subject);
     for i in 0..6 {
         let before = preset[i].optimal_fiber_length * preset[i].pennation_angle_at_optimal.cos()
             + preset[i].tendon_slack_length;
@@ -342,4 +342,37 @@ fn several_trials_are_fitted_together_and_each_is_reported() {
         );
     }
     assert!(c.trials.iter().all(|q| q.nrmse_after < 1e-4));
+}
+
+/// `run`/`offline` (through the pipeline's settings) and `calibrate` (through its evaluation)
+/// build the same model from the same layers, and refuse the same layers with the same line.
+#[test]
+fn calibrate_and_the_pipeline_build_the_same_model_from_the_same_layers() {
+    use crate::calibrate::elbow::ElbowTorqueModel;
+    use crate::calibrate::evaluate::subject_muscles;
+    use crate::config::design::pipeline_settings;
+    let layers = [
+        "",
+        "[model]\ntendon = \"rigid\"\n[subject.strength_scale]\nBIClong = 1.4\n",
+        "[model]\npreset = \"paper\"\ntendon = \"rigid\"\n[subject.strength_scale]\nBRA = 1.3\n",
+        "[model]\npreset = \"double\"\ntendon = \"rigid\"\n\
+         [subject.optimal_fiber_length_scale]\nTRIlong = 0.9\n\
+         [subject.tendon_slack_length_scale]\nTRIlat = 1.1\n",
+    ];
+    for layer in layers {
+        let c = Config::from_layers(&[(Path::new("layer.toml"), layer)]).unwrap();
+        let run_model = pipeline_settings(&c).unwrap().model;
+        let calibrate_model = ElbowTorqueModel::new(&c).unwrap();
+        let evaluated = calibrate_model.with_muscles(&subject_muscles(&calibrate_model, &c));
+        assert_eq!(run_model, evaluated, "layer {layer:?}");
+    }
+    let paper_only =
+        Config::from_layers(&[(Path::new("p.toml"), "[model]\npreset = \"paper\"\n")]).unwrap();
+    let run_err = pipeline_settings(&paper_only).unwrap_err().to_string();
+    let calibrate_err = ElbowTorqueModel::new(&paper_only).unwrap_err().to_string();
+    assert_eq!(run_err, calibrate_err);
+    assert!(
+        run_err.contains("only the arm26 preset has a compliant tendon"),
+        "{run_err}"
+    );
 }

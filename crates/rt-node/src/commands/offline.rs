@@ -6,9 +6,9 @@ use anyhow::Context;
 use nms_core::{Muscle, N_MUSCLES};
 
 use crate::cli::OfflineArgs;
-use crate::config::Config;
+use crate::config::{design, Config};
 use crate::messages::TorqueSample;
-use crate::pipeline::Pipeline;
+use crate::pipeline::{Pipeline, TickOutput};
 use crate::recording::Recording;
 use crate::source::TickBlocks;
 
@@ -21,14 +21,14 @@ pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
     for warning in &rec.warnings {
         eprintln!("warning: {}: {warning}", args.input.display());
     }
+    // Every configuration error before the output file exists, so a refused run leaves none.
+    let mut pipeline = Pipeline::new(&design::pipeline_settings(&config)?, rec.emg.sample_rate_hz)?;
     let file = std::fs::File::create(&args.output)
         .with_context(|| format!("{}: cannot create", args.output.display()))?;
     let mut out = std::io::BufWriter::new(file);
     let write_err =
         |e| anyhow::Error::new(e).context(format!("{}: cannot write", args.output.display()));
     write_header(&mut out).map_err(write_err)?;
-    let mut pipeline = Pipeline::new(&config, rec.emg.sample_rate_hz)?;
-    let limit = pipeline.torque_limit_nm();
     let mut rows = Vec::new();
     for block in TickBlocks::new(&rec, BASE_NS)? {
         if let Some(joint) = &block.joint {
@@ -39,7 +39,7 @@ pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
         pipeline.push_frame(&block.frame, arrival_ns, |tick| rows.push(*tick));
         for tick in rows.drain(..) {
             let mut sample = TorqueSample::default();
-            tick.to_sample(pipeline.status_at(tick.t_ns), limit, &mut sample);
+            pipeline.sample_at(Some(&tick), tick.t_ns, &mut sample);
             let time_s = rec.emg.t0_s + tick.stream_tick as f64 / 1000.0;
             write_row(&mut out, time_s, &tick, &sample).map_err(write_err)?;
         }
@@ -59,7 +59,7 @@ fn write_header(w: &mut impl Write) -> std::io::Result<()> {
 fn write_row(
     w: &mut impl Write,
     time_s: f64,
-    tick: &crate::pipeline::TickOutput,
+    tick: &TickOutput,
     sample: &TorqueSample,
 ) -> std::io::Result<()> {
     write!(

@@ -4,22 +4,16 @@
 use std::sync::atomic::Ordering;
 
 use crate::cli::RunArgs;
-use crate::config::Config;
+use crate::config::{design, Config};
 use crate::control::{init_logging, supervise};
-use crate::node::NodePipeline;
-use crate::pipeline::Pipeline;
-use crate::rt::{spawn_rt_loop, RtLoopConfig};
-
-/// The rate the filters are designed for until the first EMG frame says otherwise.
-const ASSUMED_EMG_RATE_HZ: f64 = 2000.0;
+use crate::rt::spawn_rt_loop;
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config.config)?;
-    let pipeline = Pipeline::new(&config, ASSUMED_EMG_RATE_HZ)?;
+    let (node, loop_config) = design::live_node(&config)?;
     init_logging();
-    let node = NodePipeline::new(pipeline);
     let last_status = node.last_status();
-    let handle = spawn_rt_loop(RtLoopConfig::new(&config.services, &config.realtime), node)?;
+    let handle = spawn_rt_loop(loop_config, node)?;
     tracing::info!(
         "publishing {} at 1 kHz from {} and {}",
         config.services.torque,

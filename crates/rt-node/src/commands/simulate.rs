@@ -1,12 +1,12 @@
 //! `rt-node simulate`: the model alone, from a CSV of angles and activations.
 
 use crate::cli::SimulateArgs;
-use crate::presets::model_config_from;
+use crate::config::design::command_line_model;
 use crate::simulation::{simulate, write_csv, ModelInput};
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let input = ModelInput::read_csv(&args.input)?;
-    let mut config = model_config_from(args.model, args.tendon, args.osim.as_deref())?;
+    let mut config = command_line_model(args.model, args.tendon, args.osim.as_deref())?;
     config.dt_s = input.step_s(&args.input)?;
     let outputs = simulate(&config, &input)?;
     write_csv(&args.output, &input, &outputs)

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use nms_core::{ModelOutput, Muscle, N_MUSCLES};
 
 use crate::cli::ValidateArgs;
+use crate::config::design::command_line_model;
 use crate::config::PresetName;
-use crate::presets::{model_config, model_config_from};
 use crate::report::{
     comparison_table, plot_muscle_torques, plot_net_moment, Panel, Series, TableRow,
 };
@@ -26,12 +26,12 @@ pub fn run(args: ValidateArgs) -> anyhow::Result<()> {
         config.dt_s = dt_s;
         simulate(&config, &input)
     };
-    let model = run(model_config_from(
+    let model = run(command_line_model(
         args.model,
         args.tendon,
         args.osim.as_deref(),
     )?)?;
-    let double = run(model_config(PresetName::Double, None)?)?;
+    let double = run(command_line_model(PresetName::Double, None, None)?)?;
     let model_name = format!("{:?}", args.model).to_lowercase();
     let names = [model_name.as_str(), "double"];
 

@@ -2,8 +2,6 @@
 //! the process's memory. Each step is optional and may be refused (no CAP_SYS_NICE, a
 //! container's limits); the node then runs with normal scheduling and says so once.
 
-use crate::config::Realtime;
-
 /// Which real-time measures to take; `Default` takes none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RtSetup {
@@ -13,17 +11,6 @@ pub struct RtSetup {
     pub fifo_priority: Option<i32>,
     /// `mlockall(MCL_CURRENT | MCL_FUTURE)`: no page fault ever stalls a tick.
     pub lock_memory: bool,
-}
-
-impl From<&Realtime> for RtSetup {
-    /// `[realtime]` of the config: `cpu = -1` and `fifo_priority = 0` mean "not requested".
-    fn from(config: &Realtime) -> Self {
-        Self {
-            cpu: usize::try_from(config.cpu).ok(),
-            fifo_priority: (config.fifo_priority > 0).then_some(config.fifo_priority),
-            lock_memory: config.mlockall,
-        }
-    }
 }
 
 /// What [`RtSetup::apply_to_current_thread`] achieved.
@@ -115,24 +102,6 @@ fn set_fifo_priority(priority: i32) -> Result<(), std::io::Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn config_sentinels_mean_not_requested() {
-        let none = RtSetup::from(&Realtime {
-            cpu: -1,
-            fifo_priority: 0,
-            mlockall: false,
-        });
-        assert_eq!(none, RtSetup::default());
-        let all = RtSetup::from(&Realtime {
-            cpu: 1,
-            fifo_priority: 80,
-            mlockall: true,
-        });
-        assert_eq!(all.cpu, Some(1));
-        assert_eq!(all.fifo_priority, Some(80));
-        assert!(all.lock_memory);
-    }
 
     #[test]
     fn an_impossible_request_is_reported_not_fatal() {

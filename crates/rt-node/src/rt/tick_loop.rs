@@ -14,7 +14,6 @@ use super::pool::mark_current_thread_real_time;
 use super::schedule::TickSchedule;
 use super::setup::{RtSetup, RtSetupReport};
 use super::stats::LoopStats;
-use crate::config::{Realtime, Services};
 use crate::ipc::{
     create_node, DeadNodeCleanup, InputSubscriber, IpcError, IpcNode, NotifyingPublisher,
     PublisherRole, ServiceSettings,
@@ -30,7 +29,7 @@ pub struct TickInfo {
     pub scheduled_ns: u64,
     /// When the thread actually woke for it, ns.
     pub woke_ns: u64,
-    /// EmgFrames handed to [`TickPipeline::on_emg_frame`] in this tick (0: nothing new).
+    /// EmgFrames handed to [`TickHandler::on_emg_frame`] in this tick (0: nothing new).
     pub emg_frames: u32,
     /// JointStates received in this tick (0: the joint state passed is an older one).
     pub joint_states: u32,
@@ -43,7 +42,7 @@ pub struct TickInfo {
 /// Both methods run on the real-time thread: they must not allocate, lock, block or log, and
 /// they cannot fail; problems become status bits in the sample. Construct (and allocate)
 /// everything before handing the pipeline to [`spawn_rt_loop`].
-pub trait TickPipeline: Send + 'static {
+pub trait TickHandler: Send + 'static {
     /// Called for every EmgFrame waiting at the start of a tick, oldest first, read in place
     /// in shared memory.
     fn on_emg_frame(&mut self, frame: &EmgFrame);
@@ -83,21 +82,6 @@ pub struct RtLoopConfig {
     pub setup: RtSetup,
     /// Stop by itself after this many ticks (tests, benchmarks); `None` runs until stopped.
     pub max_ticks: Option<u64>,
-}
-
-impl RtLoopConfig {
-    /// The loop of `rt-node run`: the configured services, 1 kHz, the `[realtime]` measures.
-    pub fn new(services: &Services, realtime: &Realtime) -> Self {
-        Self {
-            node_name: "rt-node".to_owned(),
-            emg_service: services.emg.clone(),
-            joint_state_service: services.joint_state.clone(),
-            torque_service: services.torque.clone(),
-            period_ns: 1_000_000,
-            setup: RtSetup::from(realtime),
-            max_ticks: None,
-        }
-    }
 }
 
 /// Why the loop could not start or did not end cleanly.
@@ -199,7 +183,7 @@ const RT_THREAD_STACK_BYTES: usize = 16 << 20;
 /// Starts the loop on a new thread named `rt-node-tick`: applies the real-time measures,
 /// removes dead iceoryx2 nodes, creates the ports, and returns once the first tick is
 /// scheduled — or returns the set-up error (a second publisher on the torque service, say).
-pub fn spawn_rt_loop<P: TickPipeline>(
+pub fn spawn_rt_loop<P: TickHandler>(
     config: RtLoopConfig,
     pipeline: P,
 ) -> Result<RtLoopHandle<P>, RtLoopError> {
@@ -252,7 +236,7 @@ pub fn spawn_rt_loop<P: TickPipeline>(
 }
 
 /// The hot loop. Every call below is annotated with why it is fit for a real-time thread.
-fn run_ticks<P: TickPipeline>(
+fn run_ticks<P: TickHandler>(
     config: &RtLoopConfig,
     ports: &Ports,
     pipeline: &mut P,
@@ -282,7 +266,7 @@ fn run_ticks<P: TickPipeline>(
         }
 
         // Lock-free shared-memory queues read in place; the pipeline's callback must itself be
-        // allocation-free (TickPipeline contract).
+        // allocation-free (TickHandler contract).
         // Joint states before EMG, and again after taking each frame: a joint state sent just
         // before a frame may land between the two queues' reads, and the frame's tick must not
         // run without it.
@@ -325,7 +309,7 @@ fn run_ticks<P: TickPipeline>(
             t_ns: scheduled_ns,
             ..TorqueSample::default()
         };
-        // Caller's computation, bound by the TickPipeline contract (no alloc/lock/block/log).
+        // Caller's computation, bound by the TickHandler contract (no alloc/lock/block/log).
         pipeline.on_tick(&tick, latest_joint_state.as_ref(), &mut sample);
         // The loop owns the tick's identity, whatever the pipeline wrote.
         sample.seq = seq;

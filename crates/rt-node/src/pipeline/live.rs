@@ -1,26 +1,31 @@
-//! The service's tick: the [`Pipeline`] behind the real-time loop's [`TickPipeline`] interface.
-//! Everything here runs on the 1 kHz thread; each call says why it is fit for it.
+//! The live service's tick: the [`Pipeline`] behind the real-time loop's [`TickHandler`]
+//! interface. Everything here runs on the 1 kHz thread; each call says why it is fit for it.
 
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
-use crate::messages::{status, EmgFrame, JointState, TorqueSample};
-use crate::pipeline::Pipeline;
+use super::{Pipeline, PipelineSettings};
+use crate::messages::{EmgFrame, JointState, TorqueSample};
 use crate::rt::clock::monotonic_now_ns;
-use crate::rt::{TickInfo, TickPipeline};
+use crate::rt::{TickHandler, TickInfo};
+
+/// The rate the filters are designed for until the first EMG frame says otherwise: the
+/// interface's default amplifier rate. Any other rate redesigns them at the stream's start.
+pub const ASSUMED_EMG_RATE_HZ: f64 = 2000.0;
 
 /// The pipeline plus the one value the control plane reads: the last published status word.
-pub struct NodePipeline {
+pub struct LiveNode {
     pipeline: Pipeline,
     last_status: Arc<AtomicU32>,
 }
 
-impl NodePipeline {
-    pub fn new(pipeline: Pipeline) -> Self {
-        Self {
-            pipeline,
+impl LiveNode {
+    /// The pipeline of `settings`, designed for [`ASSUMED_EMG_RATE_HZ`] until a stream starts.
+    pub fn new(settings: &PipelineSettings) -> anyhow::Result<Self> {
+        Ok(Self {
+            pipeline: Pipeline::new(settings, ASSUMED_EMG_RATE_HZ)?,
             last_status: Arc::new(AtomicU32::new(0)),
-        }
+        })
     }
 
     /// The status word of the newest published sample, for the once-a-second status line.
@@ -29,7 +34,7 @@ impl NodePipeline {
     }
 }
 
-impl TickPipeline for NodePipeline {
+impl TickHandler for LiveNode {
     fn on_emg_frame(&mut self, frame: &EmgFrame) {
         // vDSO clock read (no syscall); the pipeline filters in place into fixed arrays.
         let now = monotonic_now_ns();
@@ -43,12 +48,8 @@ impl TickPipeline for NodePipeline {
 
     fn on_tick(&mut self, tick: &TickInfo, _joint: Option<&JointState>, out: &mut TorqueSample) {
         // Arithmetic on the pipeline's own fields: staleness, clamping, the fail-safe policy.
-        let stale = self.pipeline.status_at(tick.scheduled_ns);
-        match self.pipeline.latest() {
-            Some(latest) => latest.to_sample(stale, self.pipeline.torque_limit_nm(), out),
-            // Nothing computed yet: torques stay 0.0, VALID stays clear.
-            None => out.status = stale | status::EMG_STALE,
-        }
+        self.pipeline
+            .sample_at(self.pipeline.latest(), tick.scheduled_ns, out);
         // Relaxed atomic store: no lock.
         self.last_status.store(out.status, Ordering::Relaxed);
     }

@@ -1,13 +1,17 @@
 //! The node's configuration: built-in defaults (`config/default.toml`) overlaid key by key by
 //! every `--config` file in order. Parsing is strict (`deny_unknown_fields`), and an error names
 //! the file that introduced the bad key.
+//!
+//! These are the TOML types only; [`design`] turns them into the libraries' settings.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub mod design;
+
 /// The text of `config/default.toml`, which is the built-in default configuration.
-pub const DEFAULT_TOML: &str = include_str!("../../../config/default.toml");
+pub const DEFAULT_TOML: &str = include_str!("../../../../config/default.toml");
 
 /// One value per muscle, in the interface's muscle order, keyed by the OpenSim Arm26 names.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,7 +70,7 @@ pub struct Services {
 /// A Butterworth band-pass (scipy semantics: `order` is per edge, so 2·order poles).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BandpassConfig {
+pub struct BandpassSection {
     pub order: u32,
     pub low_hz: f64,
     pub high_hz: f64,
@@ -75,7 +79,7 @@ pub struct BandpassConfig {
 /// The envelope low-pass applied after full-wave rectification.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct EnvelopeConfig {
+pub struct EnvelopeSection {
     pub order: u32,
     pub cutoff_hz: f64,
 }
@@ -83,7 +87,7 @@ pub struct EnvelopeConfig {
 /// Optional mains notch at `mains_hz` and its harmonics.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct NotchConfig {
+pub struct NotchSection {
     pub enabled: bool,
     pub mains_hz: f64,
     pub harmonics: u32,
@@ -93,10 +97,10 @@ pub struct NotchConfig {
 /// The per-channel filter chain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FilterConfig {
-    pub bandpass: BandpassConfig,
-    pub envelope: EnvelopeConfig,
-    pub notch: NotchConfig,
+pub struct FilterSection {
+    pub bandpass: BandpassSection,
+    pub envelope: EnvelopeSection,
+    pub notch: NotchSection,
 }
 
 /// How normalised excitation u becomes activation a.
@@ -114,7 +118,7 @@ pub enum ActivationModelKind {
 /// The `[activation]` section.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ActivationConfig {
+pub struct ActivationSection {
     pub model: ActivationModelKind,
     #[serde(rename = "A")]
     pub shape_a: f64,
@@ -272,9 +276,9 @@ pub struct Markers {
 pub struct Config {
     pub services: Services,
     pub channels: PerMuscle<u32>,
-    pub filter: FilterConfig,
+    pub filter: FilterSection,
     pub mvc: PerMuscle<f64>,
-    pub activation: ActivationConfig,
+    pub activation: ActivationSection,
     pub model: ModelSection,
     pub subject: Subject,
     pub calibration: CalibrationConfig,

@@ -1,0 +1,362 @@
+//! The one place where the configuration becomes the libraries' settings: `[filter]` →
+//! emg-filter's chain, `[activation]` → emg-filter's activation model, `[model]` and
+//! `[subject]` → nms-core's model, `[channels]`/`[mvc]`/`[limits]` → the pipeline's settings,
+//! `[services]`/`[realtime]` → the 1 kHz loop's. The pipeline, `calibrate`, `simulate`,
+//! `validate` and the benchmark all go through it, so every way of running builds the same
+//! filters and the same model from the same layers.
+//!
+//! The rule for `[model] tendon`: only `arm26` has a compliant tendon. `paper` and `double`
+//! have the paper's rigid one, and asking them for a compliant tendon is an error everywhere
+//! (the default layer asks for `compliant`, so a layer choosing `paper` sets `tendon = "rigid"`).
+
+use std::path::Path;
+
+use emg_filter::activation::{MAX_DELAY_TICKS, TICK_S};
+use emg_filter::{
+    ActivationConfig, Band, ChainConfig, FilterSpec, FirstOrderParams, LloydBesierParams,
+    MvcNormalizer,
+};
+use nms_core::{
+    import_elbow_muscles, ModelConfig, Muscle, MuscleParams, Preset, Tendon, N_MUSCLES,
+};
+
+use super::{
+    ActivationModelKind, ActivationSection, Config, FilterSection, ModelSection, PresetName,
+    Realtime, Services, Subject, TendonName,
+};
+use crate::messages::MAX_CHANNELS;
+use crate::pipeline::live::LiveNode;
+use crate::pipeline::{PipelineSettings, StreamLimits};
+use crate::rt::{RtLoopConfig, RtSetup};
+
+const NS_PER_MS: f64 = 1e6;
+
+/// A `[filter]` value that emg-filter's chain cannot take.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("[filter] {key} = {value} does not fit emg-filter's chain")]
+pub struct FilterSettingError {
+    pub key: &'static str,
+    pub value: u32,
+}
+
+/// The `[filter]` section as emg-filter's chain settings (no MVC: the pipeline and the
+/// calibration divide by it themselves).
+pub fn chain_config(filter: &FilterSection) -> Result<ChainConfig, FilterSettingError> {
+    let small = |key: &'static str, value: u32| {
+        u8::try_from(value).map_err(|_| FilterSettingError { key, value })
+    };
+    Ok(ChainConfig {
+        bandpass: FilterSpec {
+            order: small("bandpass.order", filter.bandpass.order)?,
+            band: Band::Bandpass {
+                low_hz: filter.bandpass.low_hz,
+                high_hz: filter.bandpass.high_hz,
+            },
+        },
+        notch: if filter.notch.enabled {
+            Some(emg_filter::chain::NotchConfig {
+                mains_hz: filter.notch.mains_hz,
+                harmonics: small("notch.harmonics", filter.notch.harmonics)?,
+                width_hz: filter.notch.width_hz,
+                ..emg_filter::chain::NotchConfig::default()
+            })
+        } else {
+            None
+        },
+        envelope: FilterSpec {
+            order: small("envelope.order", filter.envelope.order)?,
+            band: Band::Lowpass {
+                cutoff_hz: filter.envelope.cutoff_hz,
+            },
+        },
+        mvc_v: None,
+        ..ChainConfig::default()
+    })
+}
+
+/// The `[activation]` section as emg-filter's activation model. The electromechanical delay
+/// is not part of it: it is applied before every model alike ([`delay_ticks`]).
+pub fn activation_model(a: &ActivationSection) -> ActivationConfig {
+    match a.model {
+        ActivationModelKind::Paper => ActivationConfig::Paper { shape_a: a.shape_a },
+        ActivationModelKind::FirstOrder => ActivationConfig::FirstOrder(FirstOrderParams {
+            activation_time_constant: a.tau_act_s,
+            deactivation_time_constant: a.tau_deact_s,
+            ..FirstOrderParams::default()
+        }),
+        ActivationModelKind::LloydBesier => ActivationConfig::LloydBesier(LloydBesierParams {
+            gamma1: a.gamma1,
+            gamma2: a.gamma2,
+            delay_s: 0.0,
+            shape_a: a.shape_a,
+        }),
+    }
+}
+
+/// `[activation] delay_ms` as whole 1 ms ticks, within `0..=MAX_DELAY_TICKS`.
+pub fn delay_ticks(delay_ms: f64) -> anyhow::Result<usize> {
+    let ticks = (delay_ms / 1000.0 / TICK_S).round();
+    anyhow::ensure!(
+        (0.0..=MAX_DELAY_TICKS as f64).contains(&ticks),
+        "[activation] delay_ms = {delay_ms}: must be within 0..={MAX_DELAY_TICKS} ms"
+    );
+    Ok(ticks as usize)
+}
+
+/// A preset's model, unscaled. `tendon = None` means the preset's own tendon (compliant for
+/// `arm26`, rigid otherwise); a compliant tendon on `paper` or `double` is refused (the
+/// module's rule). The message says where the tendon came from and how to fix it: `asked`
+/// (`--tendon compliant`, `[model] tendon = "compliant"`) and `fix` (`use --tendon rigid`).
+fn preset_model_named(
+    preset: PresetName,
+    tendon: Option<TendonName>,
+    asked: &str,
+    fix: &str,
+) -> anyhow::Result<ModelConfig> {
+    let preset_core = match preset {
+        PresetName::Arm26 => Preset::Arm26,
+        PresetName::Paper => Preset::Paper,
+        PresetName::Double => Preset::Double,
+    };
+    let tendon_core = match (preset, tendon) {
+        (PresetName::Arm26, None | Some(TendonName::Compliant)) => Tendon::Compliant,
+        (_, None | Some(TendonName::Rigid)) => Tendon::Rigid,
+        (_, Some(TendonName::Compliant)) => anyhow::bail!(
+            "{asked}: only the arm26 preset has a compliant tendon (preset \"{}\" has the paper's rigid one: {fix})",
+            preset_name(preset)
+        ),
+    };
+    Ok(ModelConfig::preset(preset_core, tendon_core))
+}
+
+/// The config spelling of a preset.
+pub fn preset_name(preset: PresetName) -> &'static str {
+    match preset {
+        PresetName::Arm26 => "arm26",
+        PresetName::Paper => "paper",
+        PresetName::Double => "double",
+    }
+}
+
+/// The model of `--model`/`--tendon` on the command line (`simulate`, `validate`), with the
+/// muscle parameters imported from an `.osim` file when one is given (arm26 only).
+pub fn command_line_model(
+    preset: PresetName,
+    tendon: Option<TendonName>,
+    osim: Option<&Path>,
+) -> anyhow::Result<ModelConfig> {
+    let mut config =
+        preset_model_named(preset, tendon, "--tendon compliant", "use --tendon rigid")?;
+    if let Some(path) = osim {
+        anyhow::ensure!(
+            preset == PresetName::Arm26,
+            "--osim {}: only the arm26 preset takes OpenSim muscle parameters",
+            path.display()
+        );
+        config.muscles = import_elbow_muscles(path)?;
+    }
+    Ok(config)
+}
+
+/// The `[model]` section's preset and tendon, before the `[subject]` scales: what the
+/// calibration scales candidate parameters from.
+pub fn preset_model(model: &ModelSection) -> anyhow::Result<ModelConfig> {
+    preset_model_named(
+        model.preset,
+        Some(model.tendon),
+        "[model] tendon = \"compliant\"",
+        "set tendon = \"rigid\"",
+    )
+}
+
+/// The preset's muscle parameters scaled by the `[subject]` factors.
+pub fn scaled_muscles(
+    preset_muscles: &[MuscleParams; N_MUSCLES],
+    subject: &Subject,
+) -> [MuscleParams; N_MUSCLES] {
+    let strength = subject.strength_scale.to_array();
+    let fiber = subject.optimal_fiber_length_scale.to_array();
+    let slack = subject.tendon_slack_length_scale.to_array();
+    std::array::from_fn(|i| {
+        let mut p = preset_muscles[i];
+        p.max_isometric_force *= strength[i];
+        p.optimal_fiber_length *= fiber[i];
+        p.tendon_slack_length *= slack[i];
+        p
+    })
+}
+
+/// The model every command runs: `[model]` with the `[subject]` scales applied.
+pub fn subject_model(config: &Config) -> anyhow::Result<ModelConfig> {
+    let mut model = preset_model(&config.model)?;
+    model.muscles = scaled_muscles(&model.muscles, &config.subject);
+    Ok(model)
+}
+
+/// Everything the pipeline needs, each value checked against its range with the key at fault.
+pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
+    let chain = chain_config(&config.filter)?;
+    let channels = config.channels.to_array();
+    let mut muscle_channel = [0; N_MUSCLES];
+    for (m, &c) in channels.iter().enumerate() {
+        anyhow::ensure!(
+            (c as usize) < MAX_CHANNELS,
+            "[channels] {} = {c}: channels are 0..{}",
+            Muscle::ALL[m].name(),
+            MAX_CHANNELS - 1
+        );
+        muscle_channel[m] = c as usize;
+    }
+    let mvc_values = config.mvc.to_array();
+    let mut mvc = [None; N_MUSCLES];
+    for m in 0..N_MUSCLES {
+        // 0 (or less) marks a muscle whose MVC was never measured.
+        if mvc_values[m] > 0.0 {
+            mvc[m] = Some(
+                MvcNormalizer::new(mvc_values[m])
+                    .map_err(|e| anyhow::anyhow!("[mvc] {}: {e}", Muscle::ALL[m].name()))?,
+            );
+        }
+    }
+    let model = subject_model(config)?;
+    let limits = &config.limits;
+    anyhow::ensure!(
+        limits.torque_limit_nm > 0.0,
+        "[limits] torque_limit_nm = {}: must be positive",
+        limits.torque_limit_nm
+    );
+    let ns = |ms: f64| (ms * NS_PER_MS).round() as u64;
+    Ok(PipelineSettings {
+        chain,
+        activation: activation_model(&config.activation),
+        delay_ticks: delay_ticks(config.activation.delay_ms)?,
+        model,
+        muscle_channel,
+        mvc,
+        limits: StreamLimits {
+            warmup_ns: ns(limits.warmup_ms),
+            emg_timeout_ns: ns(limits.emg_timeout_ms),
+            angle_timeout_ns: ns(limits.angle_timeout_ms),
+            torque_limit_nm: limits.torque_limit_nm,
+        },
+    })
+}
+
+/// `[realtime]` as the loop's measures: `cpu = -1` and `fifo_priority = 0` mean "not
+/// requested".
+pub fn rt_setup(realtime: &Realtime) -> RtSetup {
+    RtSetup {
+        cpu: usize::try_from(realtime.cpu).ok(),
+        fifo_priority: (realtime.fifo_priority > 0).then_some(realtime.fifo_priority),
+        lock_memory: realtime.mlockall,
+    }
+}
+
+/// The loop of `rt-node run`: the `[services]`, 1 kHz, the `[realtime]` measures.
+pub fn loop_config(services: &Services, realtime: &Realtime) -> RtLoopConfig {
+    RtLoopConfig {
+        node_name: "rt-node".to_owned(),
+        emg_service: services.emg.clone(),
+        joint_state_service: services.joint_state.clone(),
+        torque_service: services.torque.clone(),
+        period_ns: 1_000_000,
+        setup: rt_setup(realtime),
+        max_ticks: None,
+    }
+}
+
+/// The live service as `rt-node run` builds it, and as the benchmark builds the same: the
+/// pipeline behind the loop's interface, and the loop's settings. Every configuration error
+/// surfaces here, before anything starts.
+pub fn live_node(config: &Config) -> anyhow::Result<(LiveNode, RtLoopConfig)> {
+    let node = LiveNode::new(&pipeline_settings(config)?)?;
+    Ok((node, loop_config(&config.services, &config.realtime)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layered(text: &str) -> anyhow::Result<Config> {
+        Ok(Config::from_layers(&[(Path::new("layer.toml"), text)])?)
+    }
+
+    #[test]
+    fn a_compliant_tendon_on_paper_is_refused_with_the_fix() {
+        let err = subject_model(&layered("[model]\npreset = \"paper\"\n").unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("[model] tendon = \"compliant\""), "{err}");
+        assert!(err.contains("set tendon = \"rigid\""), "{err}");
+        let rigid = layered("[model]\npreset = \"paper\"\ntendon = \"rigid\"\n").unwrap();
+        assert_eq!(
+            subject_model(&rigid).unwrap(),
+            ModelConfig::preset(Preset::Paper, Tendon::Rigid)
+        );
+    }
+
+    #[test]
+    fn the_command_line_takes_the_preset_tendon_by_default() {
+        let arm26 = command_line_model(PresetName::Arm26, None, None).unwrap();
+        assert_eq!(arm26, ModelConfig::preset(Preset::Arm26, Tendon::Compliant));
+        let double = command_line_model(PresetName::Double, None, None).unwrap();
+        assert_eq!(double, ModelConfig::preset(Preset::Double, Tendon::Rigid));
+        let err = command_line_model(PresetName::Double, Some(TendonName::Compliant), None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("--tendon compliant: "), "{err}");
+        assert!(err.ends_with("use --tendon rigid)"), "{err}");
+    }
+
+    #[test]
+    fn subject_scales_multiply_the_preset_parameters() {
+        let c = layered("[subject.strength_scale]\nBRA = 1.5\n").unwrap();
+        let preset = ModelConfig::preset(Preset::Arm26, Tendon::Compliant);
+        let scaled = subject_model(&c).unwrap();
+        let bra = Muscle::ALL.iter().position(|m| m.name() == "BRA").unwrap();
+        assert_eq!(
+            scaled.muscles[bra].max_isometric_force,
+            1.5 * preset.muscles[bra].max_isometric_force
+        );
+        assert_eq!(scaled.muscles[0], preset.muscles[0]);
+    }
+
+    #[test]
+    fn a_channel_past_the_last_names_the_muscle() {
+        let err = pipeline_settings(&layered("[channels]\nBRA = 16\n").unwrap())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "[channels] BRA = 16: channels are 0..15");
+    }
+
+    #[test]
+    fn the_delay_is_whole_ticks_within_the_line() {
+        assert_eq!(delay_ticks(0.0).unwrap(), 0);
+        assert_eq!(delay_ticks(12.4).unwrap(), 12);
+        assert!(delay_ticks(-5.0).is_err());
+        assert!(delay_ticks(MAX_DELAY_TICKS as f64 + 1.0).is_err());
+    }
+
+    #[test]
+    fn realtime_maps_not_requested_to_none() {
+        let none = rt_setup(&Realtime {
+            cpu: -1,
+            fifo_priority: 0,
+            mlockall: false,
+        });
+        assert_eq!(none, RtSetup::default());
+        let all = rt_setup(&Realtime {
+            cpu: 1,
+            fifo_priority: 80,
+            mlockall: true,
+        });
+        assert_eq!(
+            all,
+            RtSetup {
+                cpu: Some(1),
+                fifo_priority: Some(80),
+                lock_memory: true
+            }
+        );
+    }
+}
