@@ -10,18 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::process::{resident_kib, RoleProcess};
 use super::report::{ProcessReport, Quantiles};
-
-/// Which node the harness benchmarks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum NodeKind {
-    /// `rt-node run --config <generated>` itself; needs `run` to print the report line
-    /// (`NodeReporter`), which it does not yet.
-    Run,
-    /// The same pipeline and loop as `run`, in `bench-role node`, which prints the report and
-    /// also times the pipeline alone (see `instrumented_node`).
-    Instrumented,
-}
+use crate::cli::bench_roles::NodeKind;
 
 /// One configuration measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -22,7 +22,9 @@ pub mod table;
 
 use serde::{Deserialize, Serialize};
 
-pub use harness::{Leftovers, NodeKind, RunOptions, Scenario, ScenarioResult};
+pub use harness::{Leftovers, RunOptions, Scenario, ScenarioResult};
+
+use crate::cli::bench_roles::NodeKind;
 pub use report::{ProcessReport, Quantiles};
 
 /// The machine, the code and the command a result belongs to.

@@ -4,13 +4,15 @@
 
 use std::f64::consts::PI;
 
-use clap::{Args, Subcommand, ValueEnum};
 use hdrhistogram::Histogram;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::report::{nanos_histogram, ProcessReport};
+use crate::cli::bench_roles::{
+    BenchRole, BenchRoleArgs, BenchStream, EmgSourceArgs, PingerArgs, SubscriberArgs, Wake,
+};
 use crate::ipc::{
     create_node, open_or_create_event, InputSubscriber, NotifyingPublisher, PublisherRole,
     ServiceSettings, SourcePublishers,
@@ -19,92 +21,6 @@ use crate::messages::{EmgFrame, JointState, TorqueSample, MAX_CHANNELS};
 use crate::rt::clock::{monotonic_now_ns, sleep_until_ns};
 use crate::rt::{RtSetup, TickSchedule};
 use crate::shutdown;
-
-/// One benchmark process.
-#[derive(Debug, Args)]
-pub struct BenchRoleArgs {
-    #[command(subcommand)]
-    pub role: BenchRole,
-}
-
-#[derive(Debug, Subcommand)]
-pub enum BenchRole {
-    /// Synthetic amplifier: one EmgFrame per millisecond (rate/1000 samples) and one JointState.
-    EmgSource(EmgSourceArgs),
-    /// A controller: receives TorqueSamples and records their latency.
-    Subscriber(SubscriberArgs),
-    /// Publishes TorqueSamples stamped with their send time, 1 kHz, to measure IPC alone.
-    Pinger(PingerArgs),
-    /// The bare loop: sleeps to absolute 1 ms deadlines and records its wake-up lateness.
-    Baseline(CpuArg),
-    /// Spins on one core (the `--load` hog).
-    Hog(CpuArg),
-    /// The node as `run` builds it, with the bench report (see `instrumented_node`).
-    Node(crate::cli::ConfigArgs),
-}
-
-#[derive(Debug, Args)]
-pub struct EmgSourceArgs {
-    #[arg(long)]
-    pub emg_service: String,
-    #[arg(long)]
-    pub joint_service: String,
-    #[arg(long, default_value_t = 6)]
-    pub channels: usize,
-    /// EMG sample rate; a multiple of 1000 Hz up to 32 kHz (one frame per millisecond).
-    #[arg(long, default_value_t = 2000)]
-    pub rate_hz: u32,
-    /// Core to pin to; -1 = none.
-    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
-    pub cpu: i32,
-}
-
-/// How the subscriber learns that a sample is there.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Wake {
-    /// Spins on `receive` (one core at 100 %).
-    Busy,
-    /// Sleeps on the service's event until the publisher notifies.
-    Event,
-}
-
-/// Which stream the subscriber reads, i.e. what `t_ns` means.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Stream {
-    /// The node's torque: `t_ns` is the tick's scheduled time, `emg_t_ns` the newest EMG sample.
-    Node,
-    /// The pinger's: `t_ns` is the moment right before the send.
-    Ping,
-}
-
-#[derive(Debug, Args)]
-pub struct SubscriberArgs {
-    #[arg(long)]
-    pub service: String,
-    #[arg(long, value_enum)]
-    pub wake: Wake,
-    #[arg(long, value_enum)]
-    pub stream: Stream,
-    /// Core to pin to; -1 = none.
-    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
-    pub cpu: i32,
-}
-
-#[derive(Debug, Args)]
-pub struct PingerArgs {
-    #[arg(long)]
-    pub service: String,
-    /// Core to pin to; -1 = none.
-    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
-    pub cpu: i32,
-}
-
-#[derive(Debug, Args)]
-pub struct CpuArg {
-    /// Core to pin to; -1 = none.
-    #[arg(long, default_value_t = -1, allow_hyphen_values = true)]
-    pub cpu: i32,
-}
 
 /// Runs one role until SIGTERM and prints its report.
 pub fn run(args: BenchRoleArgs) -> anyhow::Result<()> {
@@ -237,7 +153,7 @@ fn subscriber(args: &SubscriberArgs) -> anyhow::Result<ProcessReport> {
         input.receive_each(|sample| {
             let now_ns = monotonic_now_ns();
             record(&mut latency, now_ns.saturating_sub(sample.t_ns));
-            if args.stream == Stream::Node && sample.emg_t_ns != 0 {
+            if args.stream == BenchStream::Node && sample.emg_t_ns != 0 {
                 match now_ns.checked_sub(sample.emg_t_ns) {
                     Some(age) => record(&mut emg_age, age),
                     None => emg_in_future += 1,
@@ -252,7 +168,7 @@ fn subscriber(args: &SubscriberArgs) -> anyhow::Result<ProcessReport> {
     }
     let mut report = ProcessReport::new("subscriber");
     report.add_histogram("latency_ns", &latency);
-    if args.stream == Stream::Node {
+    if args.stream == BenchStream::Node {
         report.add_histogram("emg_age_ns", &emg_age);
         report.add_counter("emg_in_future", emg_in_future);
     }

@@ -7,6 +7,8 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::{PresetName, TendonName};
 
+pub mod bench_roles;
+
 /// Real-time sEMG-to-elbow-torque service.
 #[derive(Debug, Parser)]
 #[command(name = "rt-node", version, about)]
@@ -40,7 +42,7 @@ pub enum Command {
     BenchLatency(BenchLatencyArgs),
     /// One process of `bench-latency` (started by the harness, not by hand).
     #[command(hide = true)]
-    BenchRole(crate::bench::roles::BenchRoleArgs),
+    BenchRole(bench_roles::BenchRoleArgs),
 }
 
 /// `--config F`, repeatable: later files override earlier ones key by key.
@@ -172,7 +174,7 @@ pub struct BenchLatencyArgs {
     /// Which node to measure: `instrumented` (the pipeline and loop of `run`, plus the bench
     /// report) or `run` itself (once it prints the report line).
     #[arg(long, value_enum, default_value = "instrumented")]
-    pub node: crate::bench::NodeKind,
+    pub node: bench_roles::NodeKind,
     /// Only the main row (6 channels, 2 kHz, 1 subscriber), no scaling rows.
     #[arg(long)]
     pub main_only: bool,
