@@ -1,5 +1,5 @@
-//! The compiled-in `arm26` geometry (config/arm26_geometry.toml) against OpenSim's sweep
-//! (`shared/reference/opensim/geometry_sweep.csv`, every degree 0–130°).
+//! The compiled-in `arm26` geometry (`crates/nms-core/data/arm26_geometry.toml`) against
+//! OpenSim's sweep (`shared/reference/opensim/geometry_sweep.csv`, every degree 0–130°).
 
 mod common;
 

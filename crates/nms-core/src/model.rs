@@ -28,8 +28,9 @@
 //! **`arm26`** — OpenSim 4.6 Arm26 (`shared/reference/opensim/arm26.osim`, shoulder at 0),
 //! `Thelen2003Muscle` curves as in `shared/spec/arm26-model.md`. Against OpenSim:
 //! * Geometry is a cubic-spline fit of OpenSim's length sweep, not OpenSim's path and wrap
-//!   computation (within 0.1 mm / 0.2 mm of it, see `config/arm26_geometry.toml`); outside
-//!   0–130° the lengths continue linearly and the output is flagged.
+//!   computation (within 0.1 mm / 0.2 mm of it, see
+//!   `crates/nms-core/data/arm26_geometry.toml`); outside 0–130° the lengths continue linearly
+//!   and the output is flagged.
 //! * Compliant tendon: one backward-Euler step per tick (OpenSim integrates the fibre ODE with
 //!   an error-controlled integrator); initial state from static equilibrium with v = 0
 //!   (OpenSim's `computeInitialFiberEquilibrium` shares the MTU velocity between fibre and

@@ -3,7 +3,7 @@
 //! (`shared/reference/opensim/geometry_sweep.csv`: `Muscle::getLength` and
 //! `computeMomentArm` every degree, shoulder 0) by `fit-arm26-geometry`. The moment arm is
 //! the spline's r = −dl_mt/dθ, so virtual work holds by construction. The coefficients live
-//! in `config/arm26_geometry.toml` and are compiled in.
+//! in `crates/nms-core/data/arm26_geometry.toml` and are compiled in.
 //!
 //! Outside the fitted range (0–130°, Arm26's `r_elbow_flex` range) the lengths continue
 //! linearly with the end moment arm; callers learn of it through `paths`' flag.
@@ -16,7 +16,7 @@ use crate::muscle::{Muscle, N_MUSCLES};
 use crate::spline::{fit_values_and_derivatives, FitError, UniformKnots};
 
 /// The fitted coefficients shipped with the crate.
-const BUILTIN_TOML: &str = include_str!("../../../../config/arm26_geometry.toml");
+const BUILTIN_TOML: &str = include_str!("../../data/arm26_geometry.toml");
 
 /// Why an Arm26 geometry could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -75,7 +75,7 @@ pub struct Arm26Geometry {
 }
 
 impl Arm26Geometry {
-    /// The geometry compiled in from `config/arm26_geometry.toml`.
+    /// The geometry compiled in from `crates/nms-core/data/arm26_geometry.toml`.
     pub fn builtin() -> Result<Self, GeometryError> {
         Self::from_toml_str(BUILTIN_TOML)
     }
