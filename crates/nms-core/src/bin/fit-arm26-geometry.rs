@@ -1,7 +1,8 @@
-//! Regenerates `config/arm26_geometry.toml` from OpenSim's geometry sweep:
+//! Regenerates `crates/nms-core/data/arm26_geometry.toml` from OpenSim's geometry sweep:
 //!
 //! ```text
-//! cargo run -p nms-core --bin fit-arm26-geometry -- <geometry_sweep.csv> config/arm26_geometry.toml [knot_step_deg]
+//! cargo run -p nms-core --bin fit-arm26-geometry -- \
+//!     <geometry_sweep.csv> crates/nms-core/data/arm26_geometry.toml [knot_step_deg]
 //! ```
 //!
 //! Reads `elbow_angle_deg` and `<M>_mtu_length_m`, `<M>_moment_arm_elbow_m` for each muscle,
@@ -166,8 +167,9 @@ fn main() -> Result<()> {
     let header = format!(
         "# OpenSim Arm26 muscle–tendon lengths l_mt(θ) as uniform cubic B-splines (θ in rad,\n\
          # lengths in m; moment arm r = −dl_mt/dθ, extensors negative). Generated, do not edit:\n\
-         #   cargo run -p nms-core --bin fit-arm26-geometry -- ../shared/reference/opensim/{source} \\\n\
-         #     config/arm26_geometry.toml {knot_step_deg}\n\
+         #   cargo run -p nms-core --bin fit-arm26-geometry -- \\\n\
+         #     ../shared/reference/opensim/{source} \\\n\
+         #     crates/nms-core/data/arm26_geometry.toml {knot_step_deg}\n\
          # from shared/reference/opensim/{source} (OpenSim 4.6, arm26.osim, shoulder 0, elbow\n\
          # {first}..{last} deg every degree): least squares on lengths and moment arms together,\n\
          # each residual divided by its bound (0.1 mm, 0.2 mm). Largest errors at the samples:\n\
