@@ -11,7 +11,7 @@
 use serde::Deserialize;
 use thiserror::Error;
 
-use super::MusclePath;
+use super::muscle_path::MusclePath;
 use crate::muscle::{Muscle, N_MUSCLES};
 use crate::spline::{fit_values_and_derivatives, FitError, UniformKnots};
 

@@ -1,7 +1,7 @@
 //! The double-muscle baseline of the seed paper (Fig. 3a) in the reading of `paper-model.md`
 //! P16: one biceps and one triceps, each a straight line between points on the two bone axes.
 
-use super::MusclePath;
+use super::muscle_path::MusclePath;
 use crate::muscle::{Muscle, MuscleParams, N_MUSCLES};
 
 /// Distances of the attachment points from the elbow centre along the bone axes (P16).

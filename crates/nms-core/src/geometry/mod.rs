@@ -4,17 +4,10 @@
 
 pub mod arm26;
 pub mod double;
+mod muscle_path;
 pub mod paper;
 
 pub use arm26::{Arm26Geometry, GeometryError};
 pub use double::{DoubleGeometry, DoubleGeometryParams};
+pub use muscle_path::MusclePath;
 pub use paper::{FlexorLine, PaperGeometry, PaperGeometryParams};
-
-/// Path length and signed moment arm of one muscle at one elbow angle.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct MusclePath {
-    /// Muscle–tendon (origin to insertion) length, m.
-    pub mtu_length_m: f64,
-    /// Moment arm about the elbow flexion axis, m; extensors negative.
-    pub moment_arm_m: f64,
-}

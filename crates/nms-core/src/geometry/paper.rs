@@ -5,7 +5,7 @@
 //! Coordinates (paper §2.2): origin at the elbow centre, x forward, y medial, z up along the
 //! upper arm; the forearm rotates about y by the flexion angle θ (eq. 10).
 
-use super::MusclePath;
+use super::muscle_path::MusclePath;
 use crate::muscle::{Muscle, MuscleParams, N_MUSCLES};
 
 /// One flexor line of Table 3: origin A on the upper arm, insertion B on the forearm (given
