@@ -1,7 +1,7 @@
 //! Regenerates `crates/nms-core/data/arm26_geometry.toml` from OpenSim's geometry sweep:
 //!
 //! ```text
-//! cargo run -p nms-core --bin fit-arm26-geometry -- \
+//! cargo run -p nms-core --release --features fit-geometry --bin fit-arm26-geometry -- \
 //!     <geometry_sweep.csv> crates/nms-core/data/arm26_geometry.toml [knot_step_deg]
 //! ```
 //!
@@ -167,7 +167,7 @@ fn main() -> Result<()> {
     let header = format!(
         "# OpenSim Arm26 muscle–tendon lengths l_mt(θ) as uniform cubic B-splines (θ in rad,\n\
          # lengths in m; moment arm r = −dl_mt/dθ, extensors negative). Generated, do not edit:\n\
-         #   cargo run -p nms-core --bin fit-arm26-geometry -- \\\n\
+         #   cargo run -p nms-core --release --features fit-geometry --bin fit-arm26-geometry -- \\\n\
          #     ../shared/reference/opensim/{source} \\\n\
          #     crates/nms-core/data/arm26_geometry.toml {knot_step_deg}\n\
          # from shared/reference/opensim/{source} (OpenSim 4.6, arm26.osim, shoulder 0, elbow\n\
