@@ -55,13 +55,14 @@ pub use activation::{
 };
 pub use bank::{BankError, BankRow, ChainBank, MAX_BANK_CHANNELS, MAX_BANK_ROWS};
 pub use butterworth::{butter, Band, DesignError, Sos, MAX_ORDER, MAX_SECTIONS};
+pub use chain::peak::peak_envelope;
 pub use chain::{
     ChainConfig, ChainError, ChannelChain, FilterSpec, NotchConfig, StageOutput,
     MAX_NOTCH_HARMONICS,
 };
 pub use faults::{FaultConfig, FaultConfigError, FaultDetector, FaultFlags};
 pub use handoff::{ClockError, TickClock, MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ};
-pub use mvc::{peak_envelope, MvcError, MvcNormalizer};
+pub use mvc::{MvcError, MvcNormalizer};
 pub use sample::Sample;
 pub use sos_filter::SosFilter;
 

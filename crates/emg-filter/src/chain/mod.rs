@@ -7,6 +7,8 @@
 //! `new` designs every filter and may fail; [`ChannelChain::process`] never fails and never
 //! allocates: faults become [`FaultFlags`].
 //!
+//! [`peak`] runs a chain over an MVC recording to measure the MVC value.
+//!
 //! # Examples
 //!
 //! ```
@@ -17,6 +19,8 @@
 //! assert!(stage.faults.is_empty());
 //! assert!((0.0..=1.0).contains(&stage.excitation));
 //! ```
+
+pub mod peak;
 
 use core::fmt;
 
