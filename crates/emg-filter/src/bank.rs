@@ -50,7 +50,8 @@ use biquad::Coefficients;
 
 use crate::butterworth::{Sos, MAX_SECTIONS};
 use crate::chain::{ChainConfig, ChainDesign, ChainError, MAX_NOTCH_HARMONICS};
-use crate::faults::{FaultFlags, FaultLanes, FaultThresholds};
+use crate::faults::detector_lanes::FaultLanes;
+use crate::faults::{FaultFlags, FaultThresholds};
 use crate::mvc::MvcNormalizer;
 use crate::sample::Sample;
 use crate::sos_filter::section_coefficients;
