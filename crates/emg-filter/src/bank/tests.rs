@@ -6,8 +6,9 @@
 //! default chain, whose states the AVX-512 kernel keeps in registers) or a rail, at 2000 and
 //! 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing channels.
 
+use super::kernels::Kernel;
 use super::*;
-use crate::{ChannelChain, FaultConfig, NotchConfig};
+use crate::{ChainConfig, ChannelChain, FaultConfig, FaultFlags, NotchConfig, Sample};
 
 #[test]
 fn channel_counts_outside_the_bank_are_refused() {
