@@ -63,8 +63,9 @@ impl Kernel {
     }
 
     /// Runs `pass` over `rows` (1 to [`MAX_BANK_ROWS`](crate::MAX_BANK_ROWS)) as this kernel
-    /// compiles it. Inlined into its caller, as the dispatch it replaces was.
-    #[inline(always)]
+    /// compiles it. Deliberately not `#[inline]`: rustc compiles a function in the codegen
+    /// unit of its module, and here, in one unit with the kernels it calls, the dispatch lets
+    /// LLVM compile them exactly as when the bank was one module (checked on the disassembly).
     pub(super) fn run<T: Sample>(self, pass: &mut impl GroupPass<T>, rows: &[Row<T>]) {
         match self {
             Self::Baseline => baseline(pass, rows),
