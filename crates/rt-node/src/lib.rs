@@ -31,6 +31,8 @@
 
 pub mod bench;
 pub mod calibrate;
+/// Child processes killed and reaped on drop: public for the integration tests only.
+pub mod child;
 pub mod cli;
 pub mod commands;
 pub mod config;

@@ -5,11 +5,12 @@
 //! demo never meets a real node.
 
 use std::path::Path;
-use std::process::{Child, Command};
+use std::process::Command;
 use std::time::Duration;
 
 use anyhow::Context;
 
+use crate::child::{OwnedChild, TERMINATE_GRACE};
 use crate::cli::DemoArgs;
 use crate::control::status_names;
 use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
@@ -175,10 +176,10 @@ impl Summary {
 }
 
 /// The node and the replay, their output in one log file (shown if the demo fails); stopped
-/// with SIGTERM (a clean shutdown) when the demo ends.
+/// with SIGTERM (a clean shutdown), last started first, when the demo ends or fails.
 struct Children {
     log: std::fs::File,
-    running: Vec<Child>,
+    running: Vec<OwnedChild>,
 }
 
 impl Children {
@@ -191,22 +192,20 @@ impl Children {
     }
 
     fn spawn(&mut self, command: &mut Command) -> anyhow::Result<()> {
-        let child = command
-            .stdout(self.log.try_clone()?)
-            .stderr(self.log.try_clone()?)
-            .spawn()
-            .context("cannot start a child rt-node")?;
+        let child = OwnedChild::spawn(
+            command
+                .stdout(self.log.try_clone()?)
+                .stderr(self.log.try_clone()?),
+        )
+        .context("cannot start a child rt-node")?;
         self.running.push(child);
         Ok(())
     }
 
     fn stop(&mut self) {
-        for child in self.running.iter_mut().rev() {
-            // SAFETY: kill(2) on our own child's pid has no memory effects.
-            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
-            let _ = child.wait();
+        for mut child in self.running.drain(..).rev() {
+            let _ = child.terminate(TERMINATE_GRACE);
         }
-        self.running.clear();
     }
 }
 
