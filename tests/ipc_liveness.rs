@@ -5,10 +5,11 @@
 
 mod ipc_support;
 
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::PortFactory as _;
+use rt_node::child::OwnedChild;
 use rt_node::ipc::{
     cleanup_dead_nodes, create_node, open_or_create_pubsub, InputSubscriber, IpcError, IpcNode,
     ServiceSettings,
@@ -48,20 +49,22 @@ fn receive_until(sub: &InputSubscriber<TorqueSample>, until_seq: u64) -> Vec<u64
     seqs
 }
 
-fn spawn_child(entry: &str, env: (&str, String)) -> Child {
-    Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--ignored",
-            "--exact",
-            entry,
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(env.0, env.1)
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap()
+/// Runs one `child_*` entry point of this test binary; killed and reaped if the test fails.
+fn spawn_child(entry: &str, env: (&str, String)) -> OwnedChild {
+    OwnedChild::spawn(
+        Command::new(std::env::current_exe().unwrap())
+            .args([
+                "--ignored",
+                "--exact",
+                entry,
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env(env.0, env.1)
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit()),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -152,7 +155,6 @@ fn a_publisher_killed_with_sigkill_is_cleaned_up_and_a_new_node_takes_over() {
     let mut child = spawn_child("child_node_process", (CHILD_NODE_ENV, services));
     receive_until(&sub, 20);
     child.kill().unwrap(); // SIGKILL: no destructor runs, the node's resources stay behind
-    child.wait().unwrap();
     sub.receive_each(|_| {}); // what the killed node left queued
 
     // Without a dead-node cleanup the killed publisher would still be registered on a service
@@ -203,7 +205,6 @@ fn a_subscriber_killed_with_sigkill_leaves_the_publisher_running_and_is_removed(
     );
     wait_until("the child subscribing", || subscribers() == 1);
     child.kill().unwrap();
-    child.wait().unwrap();
 
     // The publisher goes on: ticks keep coming, none fails to publish.
     let stats = publisher.stats().clone();

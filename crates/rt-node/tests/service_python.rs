@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
 
+use rt_node::child::OwnedChild;
 use support::{test_node, torque_tap, TestEnv, NS_PER_MS};
 
 const SECONDS: u64 = 3;
@@ -57,25 +58,26 @@ fn python_example_receives_the_live_node_at_1khz_with_the_values_rust_received()
     // The Rust subscriber keeps draining here while Python runs (its output goes to files:
     // the JSON summary is larger than a pipe holds).
     let (out_path, err_path) = (env.path("python.stdout"), env.path("python.stderr"));
-    let mut child = Command::new("python3")
-        .arg(&script)
-        .arg(&env.torque_service)
-        .args(["--seconds", &SECONDS.to_string(), "--json-summary"])
-        .stdout(std::fs::File::create(&out_path).unwrap())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .expect("python3 runs");
+    let mut child = OwnedChild::spawn(
+        Command::new("python3")
+            .arg(&script)
+            .arg(&env.torque_service)
+            .args(["--seconds", &SECONDS.to_string(), "--json-summary"])
+            .stdout(std::fs::File::create(&out_path).unwrap())
+            .stderr(std::fs::File::create(&err_path).unwrap()),
+    )
+    .expect("python3 runs");
     let deadline = std::time::Instant::now() + Duration::from_secs(60);
     let status = loop {
         tap.poll();
-        if let Some(status) = child.try_wait().unwrap() {
+        if let Some(status) = child.try_status().unwrap() {
             break status;
         }
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the Python subscriber hung");
-        }
+        // Dropped by the panic, the child is killed and reaped.
+        assert!(
+            std::time::Instant::now() <= deadline,
+            "the Python subscriber hung"
+        );
         std::thread::sleep(Duration::from_millis(1));
     };
     tap.poll_for(Duration::from_millis(20));

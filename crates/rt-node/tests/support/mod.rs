@@ -5,11 +5,12 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::PortFactory as _;
+use rt_node::child::OwnedChild;
 use rt_node::ipc::{create_node, open_or_create_pubsub, InputSubscriber, IpcNode, ServiceSettings};
 use rt_node::messages::{EmgFrame, TorqueSample};
 
@@ -48,26 +49,23 @@ pub fn serial() -> std::sync::MutexGuard<'static, ()> {
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// A child process that is SIGKILLed and reaped when dropped (also when the test panics).
+/// A child process that is SIGKILLed and reaped when dropped (also when the test panics), its
+/// output in two files.
 pub struct Proc {
     pub name: String,
-    child: Child,
+    child: OwnedChild,
     pub stdout: PathBuf,
     pub stderr: PathBuf,
-    status: Option<ExitStatus>,
 }
 
 impl Proc {
     pub fn pid(&self) -> u32 {
-        self.child.id()
+        self.child.pid()
     }
 
     /// Sends `signal` (libc::SIGKILL, SIGTERM, SIGINT).
     pub fn signal(&self, signal: i32) {
-        if self.status.is_none() {
-            // SAFETY: kill(2) on our own, not yet reaped child.
-            unsafe { libc::kill(self.child.id() as i32, signal) };
-        }
+        self.child.signal(signal);
     }
 
     /// Whether the process is still running.
@@ -76,36 +74,32 @@ impl Proc {
     }
 
     fn try_status(&mut self) -> Option<ExitStatus> {
-        if self.status.is_none() {
-            self.status = self.child.try_wait().expect("try_wait");
-            if self.status.is_some() {
-                forget_pid(self.child.id());
-            }
+        let status = self.child.try_status().expect("try_wait");
+        if status.is_some() {
+            forget_pid(self.child.pid());
         }
-        self.status
+        status
     }
 
     /// Waits up to `timeout` for the process to end; panics (the guard then kills it) if not.
     pub fn wait(&mut self, timeout: Duration) -> ExitStatus {
-        let deadline = Instant::now() + timeout;
-        loop {
-            if let Some(status) = self.try_status() {
-                return status;
-            }
-            assert!(
-                Instant::now() < deadline,
+        let status = self.child.wait_timeout(timeout).expect("try_wait");
+        let Some(status) = status else {
+            panic!(
                 "{} did not end within {timeout:?}; stderr:\n{}",
                 self.name,
                 self.stderr_text()
             );
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        };
+        forget_pid(self.child.pid());
+        status
     }
 
     /// SIGKILL and reap.
     pub fn kill(&mut self) -> ExitStatus {
-        self.signal(libc::SIGKILL);
-        self.wait(Duration::from_secs(10))
+        let status = self.child.kill().expect("kill and wait");
+        forget_pid(self.child.pid());
+        status
     }
 
     pub fn stdout_text(&self) -> String {
@@ -119,11 +113,9 @@ impl Proc {
 
 impl Drop for Proc {
     fn drop(&mut self) {
-        if self.try_status().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-            forget_pid(self.child.id());
-        }
+        // Not `kill`: a second panic while the test unwinds would abort the binary.
+        let _ = self.child.kill();
+        forget_pid(self.child.pid());
     }
 }
 
@@ -193,14 +185,13 @@ impl TestEnv {
             .stdout(fs::File::create(&stdout).expect("stdout file"))
             .stderr(fs::File::create(&stderr).expect("stderr file"));
         let mut children = CHILDREN.lock().unwrap_or_else(|e| e.into_inner());
-        let child = cmd.spawn().expect("rt-node starts");
-        children.push(child.id());
+        let child = OwnedChild::spawn(&mut cmd).expect("rt-node starts");
+        children.push(child.pid());
         Proc {
             name: format!("rt-node {}", args.join(" ")),
             child,
             stdout,
             stderr,
-            status: None,
         }
     }
 
