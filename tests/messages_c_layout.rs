@@ -1,4 +1,4 @@
-//! The C header `crates/rt-node/include/rt_node_messages.h` must describe exactly the Rust
+//! The C header `crates/elbow-msgs/include/rt_node_messages.h` must describe exactly the Rust
 //! layouts: a C program compiled against it prints every size, alignment and field offset,
 //! and each must equal what Rust computes.
 
@@ -122,7 +122,7 @@ fn c_header_matches_rust_sizes_offsets_and_constants() {
     let source = workdir.join("layout.c");
     let binary = workdir.join("layout");
     std::fs::write(&source, c_program()).unwrap();
-    let include = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/rt-node/include");
+    let include = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/elbow-msgs/include");
     let compiled = Command::new("cc")
         .args(["-std=c11", "-Wall", "-Werror", "-I"])
         .arg(&include)

@@ -8,32 +8,8 @@ use std::time::Duration;
 use tokio::signal::unix::{signal, SignalKind};
 
 use crate::ipc::{cleanup_dead_nodes, create_node};
-use crate::messages::status;
+use crate::messages::status_names;
 use crate::rt::stats::LoopStats;
-
-/// Names of the set bits of a status word, for people.
-pub fn status_names(bits: u32) -> String {
-    const NAMES: [(u32, &str); 8] = [
-        (status::VALID, "VALID"),
-        (status::EMG_STALE, "EMG_STALE"),
-        (status::ANGLE_STALE, "ANGLE_STALE"),
-        (status::CHANNEL_FAULT, "CHANNEL_FAULT"),
-        (status::CLAMPED, "CLAMPED"),
-        (status::OVERRUN, "OVERRUN"),
-        (status::NOT_NORMALIZED, "NOT_NORMALIZED"),
-        (status::WARMUP, "WARMUP"),
-    ];
-    let names: Vec<&str> = NAMES
-        .iter()
-        .filter(|(bit, _)| bits & bit != 0)
-        .map(|(_, name)| *name)
-        .collect();
-    if names.is_empty() {
-        "-".to_owned()
-    } else {
-        names.join("|")
-    }
-}
 
 /// Runs until SIGINT or SIGTERM, or until `finished()` says the loop has ended by itself.
 pub fn supervise(

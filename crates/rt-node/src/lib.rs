@@ -1,30 +1,9 @@
 //! The real-time sEMG-to-elbow-torque service: configuration, command line and commands.
 //!
-//! An exoskeleton controller needs only [`messages`] and iceoryx2 `=0.10.0`: it subscribes to
-//! `elbow/torque` and gets one [`messages::TorqueSample`] per millisecond, and it can sleep on
-//! the same-named event service, which the node notifies after every sample.
-//!
-//! ```no_run
-//! use iceoryx2::prelude::*;
-//! use rt_node::messages::TorqueSample;
-//!
-//! # fn main() -> Result<(), Box<dyn core::error::Error>> {
-//! let node = NodeBuilder::new().create::<ipc::Service>()?;
-//! let name: ServiceName = "elbow/torque".try_into()?;
-//! let torque = node.service_builder(&name).publish_subscribe::<TorqueSample>().open()?;
-//! let subscriber = torque.subscriber_builder().create()?;
-//! let wake_up = node.service_builder(&name).event().open_or_create()?.listener_builder().create()?;
-//!
-//! loop {
-//!     wake_up.timed_wait(|_| {}, core::time::Duration::from_millis(5))?;
-//!     while let Some(sample) = subscriber.receive()? {
-//!         // fail-safe: torque_nm is 0.0 whenever VALID is clear
-//!         let command_nm = if sample.is_valid() { sample.torque_nm } else { 0.0 };
-//!         println!("seq {} -> {command_nm:+.3} N·m", sample.seq);
-//!     }
-//! }
-//! # }
-//! ```
+//! An exoskeleton controller does not depend on this crate: the message contract, [`messages`],
+//! is the crate `elbow-msgs`, re-exported here. It depends on iceoryx2 alone (which it
+//! re-exports at the node's exact version), and its documentation shows a controller's
+//! subscriber loop; `examples/rust-controller` is a complete one.
 //!
 //! The node's own side: [`ipc`] (services and ports) and [`rt`] (the 1 kHz loop into which a
 //! [`rt::TickPipeline`] plugs).
@@ -36,7 +15,7 @@ pub mod commands;
 pub mod config;
 pub mod control;
 pub mod ipc;
-pub mod messages;
+pub use elbow_msgs as messages;
 pub mod node;
 pub mod pipeline;
 pub mod presets;

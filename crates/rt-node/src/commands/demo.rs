@@ -11,9 +11,8 @@ use std::time::Duration;
 use anyhow::Context;
 
 use crate::cli::DemoArgs;
-use crate::control::status_names;
 use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
-use crate::messages::{status, TorqueSample};
+use crate::messages::{status, status_names, TorqueSample};
 use crate::rt::clock::monotonic_now_ns;
 use crate::shutdown;
 

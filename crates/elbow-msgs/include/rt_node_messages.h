@@ -1,6 +1,6 @@
 /* rt-node message layouts for C and C++ subscribers (MSG_VERSION 1).
  *
- * Mirrors crates/rt-node/src/messages.rs field for field; tests/messages_c_layout.rs compiles
+ * Mirrors crates/elbow-msgs/src/lib.rs field for field; tests/messages_c_layout.rs compiles
  * this header and checks every size and offset against the Rust definitions.
  * All payloads are little-endian, fixed-size, no pointers. The iceoryx2 type names of the
  * services are "EmgFrame", "JointState" and "TorqueSample" (the struct names below).

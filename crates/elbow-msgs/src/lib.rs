@@ -1,30 +1,40 @@
-//! The three payloads on the node's iceoryx2 services, laid out exactly as `interfaces.md` says:
-//! `#[repr(C)]`, little-endian, fixed size, no pointers. The same layout is declared for C in
-//! `crates/rt-node/include/rt_node_messages.h` and for Python (ctypes) in
-//! `examples/python/subscribe_torque.py`; the iceoryx2 type names (`EmgFrame`, `JointState`,
-//! `TorqueSample`) are what lets a subscriber in another language open the same service.
+//! The message contract of `rt-node`, the real-time sEMG-to-elbow-torque service: the three
+//! payloads of its iceoryx2 services, the status bits of the torque and [`MSG_VERSION`], laid out
+//! exactly as `interfaces.md` says: `#[repr(C)]`, little-endian, fixed size, no pointers. The same
+//! layout is declared for C in `include/rt_node_messages.h` (in this crate's folder) and for
+//! Python (ctypes) in `examples/python/subscribe_torque.py`.
 //!
-//! A controller written in Rust depends on this module alone:
+//! iceoryx2 accepts a subscriber only if its payload's type name, size and alignment equal the
+//! publisher's. The type names are fixed with `#[type_name("EmgFrame")]` and so on, not taken
+//! from the Rust path, so a subscriber in another language or another crate opens the same
+//! service.
+//!
+//! # What a controller needs
+//!
+//! This crate alone. It re-exports [`iceoryx2`] at the exact version the node uses (`=0.10.0`;
+//! the bindings refuse to talk across versions), so the controller needs no pin of its own. It
+//! subscribes to `elbow/torque` and gets one [`TorqueSample`] per 1 ms tick; it can sleep on
+//! the same-named event service, which the node notifies after every sample. It commands the
+//! torque only while [`TorqueSample::is_valid`] (the node publishes 0.0 otherwise), and a gap in
+//! `seq` is a lost sample. `examples/rust-controller` is a complete controller.
 //!
 //! ```no_run
-//! use iceoryx2::prelude::*;
-//! use rt_node::messages::{status, TorqueSample};
+//! use elbow_msgs::iceoryx2::prelude::*;
+//! use elbow_msgs::{status_names, TorqueSample};
 //!
 //! # fn main() -> Result<(), Box<dyn core::error::Error>> {
 //! let node = NodeBuilder::new().create::<ipc::Service>()?;
-//! let service = node
-//!     .service_builder(&"elbow/torque".try_into()?)
-//!     .publish_subscribe::<TorqueSample>()
-//!     .open()?;
-//! let subscriber = service.subscriber_builder().create()?;
+//! let name: ServiceName = "elbow/torque".try_into()?;
+//! let torque = node.service_builder(&name).publish_subscribe::<TorqueSample>().open()?;
+//! let subscriber = torque.subscriber_builder().create()?;
+//! let wake_up = node.service_builder(&name).event().open_or_create()?.listener_builder().create()?;
 //!
-//! while node.wait(core::time::Duration::from_millis(1)).is_ok() {
+//! while node.wait(core::time::Duration::ZERO).is_ok() {
+//!     wake_up.timed_wait(|_| {}, core::time::Duration::from_millis(5))?;
 //!     while let Some(sample) = subscriber.receive()? {
-//!         if sample.is_valid() {
-//!             println!("tick {}: {:+.3} N·m", sample.seq, sample.torque_nm);
-//!         } else if sample.status & status::EMG_STALE != 0 {
-//!             println!("tick {}: no EMG, holding fail-safe zero torque", sample.seq);
-//!         }
+//!         // fail-safe: command nothing unless the sample is fit for control
+//!         let command_nm = if sample.is_valid() { sample.torque_nm } else { 0.0 };
+//!         println!("seq {} -> {command_nm:+.3} N·m ({})", sample.seq, status_names(sample.status));
 //!     }
 //! }
 //! # Ok(())
@@ -32,6 +42,8 @@
 //! ```
 //!
 //! A change to any layout here is a change of the public contract: bump [`MSG_VERSION`].
+
+pub use iceoryx2;
 
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -69,6 +81,31 @@ pub mod status {
     pub const NOT_NORMALIZED: u32 = 0x40;
     /// The filters are still settling.
     pub const WARMUP: u32 = 0x80;
+}
+
+/// Names of the set bits of a [`TorqueSample::status`] word, for people: `"VALID|CLAMPED"`,
+/// or `"-"` when none is set.
+pub fn status_names(bits: u32) -> String {
+    const NAMES: [(u32, &str); 8] = [
+        (status::VALID, "VALID"),
+        (status::EMG_STALE, "EMG_STALE"),
+        (status::ANGLE_STALE, "ANGLE_STALE"),
+        (status::CHANNEL_FAULT, "CHANNEL_FAULT"),
+        (status::CLAMPED, "CLAMPED"),
+        (status::OVERRUN, "OVERRUN"),
+        (status::NOT_NORMALIZED, "NOT_NORMALIZED"),
+        (status::WARMUP, "WARMUP"),
+    ];
+    let names: Vec<&str> = NAMES
+        .iter()
+        .filter(|(bit, _)| bits & bit != 0)
+        .map(|(_, name)| *name)
+        .collect();
+    if names.is_empty() {
+        "-".to_owned()
+    } else {
+        names.join("|")
+    }
 }
 
 /// A block of raw EMG samples from the amplifier, published on `emg/raw`.
@@ -170,10 +207,9 @@ pub struct JointState {
 }
 
 /// The node's output, one per 1 ms tick, published on `elbow/torque`.
-// Serde: the native recording stores the sample as it is (postcard, field order above).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, serde::Serialize, serde::Deserialize,
-)]
+// Serde: rt-node's native recording stores the sample as it is (postcard, field order above).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[type_name("TorqueSample")]
 #[repr(C)]
 pub struct TorqueSample {
@@ -272,5 +308,16 @@ mod tests {
         };
         assert_eq!(torque.activation_of(7), Some(0.0));
         assert_eq!(torque.activation_of(8), None);
+    }
+
+    #[test]
+    fn status_names_lists_the_set_bits_in_bit_order() {
+        assert_eq!(status_names(0), "-");
+        assert_eq!(
+            status_names(status::CLAMPED | status::VALID),
+            "VALID|CLAMPED"
+        );
+        assert_eq!(status_names(0xff).split('|').count(), 8);
+        assert_eq!(status_names(0x100), "-", "an unknown bit has no name");
     }
 }
