@@ -180,23 +180,40 @@ impl TestEnv {
     /// Starts `rt-node <args> --config <this test's config>` (no --config for the commands that
     /// take none), output into files in the folder.
     pub fn spawn(&mut self, label: &str, args: &[&str]) -> Proc {
-        self.spawned += 1;
-        let stdout = self.path(&format!("{}-{label}.stdout", self.spawned));
-        let stderr = self.path(&format!("{}-{label}.stderr", self.spawned));
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_rt-node"));
         cmd.args(args);
         // The commands that use no services take no --config.
         if !matches!(args.first(), Some(&("synth" | "simulate" | "validate"))) {
             cmd.arg("--config").arg(&self.config);
         }
+        self.start(label, cmd, format!("rt-node {}", args.join(" ")))
+    }
+
+    /// Starts another program Cargo built (the Rust controller example) as [`Self::spawn`] does.
+    pub fn spawn_program(&mut self, label: &str, program: &Path, args: &[&str]) -> Proc {
+        let mut cmd = Command::new(program);
+        cmd.args(args);
+        self.start(
+            label,
+            cmd,
+            format!("{} {}", program.display(), args.join(" ")),
+        )
+    }
+
+    fn start(&mut self, label: &str, mut cmd: Command, name: String) -> Proc {
+        self.spawned += 1;
+        let stdout = self.path(&format!("{}-{label}.stdout", self.spawned));
+        let stderr = self.path(&format!("{}-{label}.stderr", self.spawned));
         cmd.stdin(Stdio::null())
             .stdout(fs::File::create(&stdout).expect("stdout file"))
             .stderr(fs::File::create(&stderr).expect("stderr file"));
         let mut children = CHILDREN.lock().unwrap_or_else(|e| e.into_inner());
-        let child = cmd.spawn().expect("rt-node starts");
+        let child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("{name} does not start: {e}"));
         children.push(child.id());
         Proc {
-            name: format!("rt-node {}", args.join(" ")),
+            name,
             child,
             stdout,
             stderr,
