@@ -23,8 +23,12 @@ const CRATE_DEPENDENCIES: &[(&str, &[&str])] = &[
     ("emg-filter", &[]),
     // The musculoskeletal model stands alone: it takes activations, not EMG.
     ("nms-core", &[]),
-    // The service puts the two together.
-    ("rt-node", &["emg-filter", "nms-core"]),
+    // The message contract: what a controller depends on, and nothing of the service.
+    ("elbow-msgs", &[]),
+    // The example controller: the contract alone.
+    ("elbow-controller", &["elbow-msgs"]),
+    // The service puts the libraries and the contract together.
+    ("rt-node", &["elbow-msgs", "emg-filter", "nms-core"]),
 ];
 
 /// Each crate's top-level modules in layers, bottom first: a module may import modules of its
@@ -68,29 +72,29 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
     (
         "rt-node",
         &[
-            // The wire contract: what every layer above sends or reads; imports nothing.
-            &["messages"],
-            // Process plumbing that knows nothing of the domain.
+            // Process plumbing that knows nothing of the domain. (The wire contract,
+            // `messages`, is the crate elbow-msgs, below all of these.)
             &["shutdown", "child"],
-            // The user's configuration, and its translation to library settings.
-            &["config", "presets"],
-            // Files: recordings and the recording cut into per-tick inputs, numeric CSV
-            // columns, and offline reports.
-            &["recording", "source", "table", "report"],
-            // The per-tick computation that `offline` and the live node share; knows files
-            // and configuration, not IPC or the loop.
-            &["pipeline"],
             // iceoryx2 services and ports.
             &["ipc"],
-            // The 1 kHz loop: runs a `TickPipeline`, publishes through `ipc`.
+            // The 1 kHz loop: runs a `TickHandler`, publishes through `ipc`.
             &["rt"],
-            // The live side of `run`: the pipeline behind the loop, and the control plane.
-            &["node", "control"],
-            // Tools built from everything below: calibration, the model alone, synthetic
-            // data, the latency harness.
-            &["calibrate", "simulation", "synth", "bench"],
-            // The command line's types.
+            // The per-tick computation `offline` and the live node share, and its adapter to
+            // the loop; knows neither the configuration's TOML nor files nor IPC.
+            &["pipeline"],
+            // The user's configuration, and (`config::design`) its one translation to the
+            // libraries', the pipeline's and the loop's settings.
+            &["config"],
+            // Files and what is made of them: recordings, the recording cut into per-tick
+            // inputs, numeric CSV columns, the model alone, offline reports.
+            &["recording", "source", "table", "simulation", "report"],
+            // Tools built from everything below: calibration, synthetic data, the control
+            // plane of `run`.
+            &["calibrate", "synth", "control"],
+            // The command line's types (the bench's roles among them).
             &["cli"],
+            // The latency harness: starts processes with `cli`'s arguments.
+            &["bench"],
             // One module per subcommand: the top, which nothing imports.
             &["commands"],
         ],
