@@ -87,7 +87,13 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
             &["config"],
             // Files and what is made of them: recordings, the recording cut into per-tick
             // inputs, numeric CSV columns, the model alone, offline reports.
-            &["recording", "source", "table", "simulation", "report"],
+            &[
+                "recording",
+                "tick_blocks",
+                "columns",
+                "simulation",
+                "report",
+            ],
             // Tools built from everything below: calibration, synthetic data, the control
             // plane of `run`.
             &["calibrate", "synth", "control"],

@@ -24,13 +24,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, ensure, Context};
 use nms_core::{Muscle, N_MUSCLES};
+use rt_node::columns::Columns;
 use rt_node::config::design::chain_config;
 use rt_node::config::Config;
 use rt_node::messages::status;
 use rt_node::recording::Recording;
 use rt_node::report::{plot_net_moment, plot_time_panels, AxisPanel, Panel, Series};
-use rt_node::source::frame_channels;
-use rt_node::table::Columns;
+use rt_node::tick_blocks::frame_channels;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();

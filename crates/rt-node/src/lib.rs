@@ -5,25 +5,44 @@
 //! re-exports at the node's exact version), and its documentation shows a controller's
 //! subscriber loop; `examples/rust-controller` is a complete one.
 //!
-//! The node's own side: [`ipc`] (services and ports) and [`rt`] (the 1 kHz loop into which a
-//! [`rt::TickHandler`] plugs).
+//! The layers, bottom first, and what may import what: `ARCHITECTURE.md` (checked by
+//! `tests/module_graph.rs`).
 
-pub mod bench;
+// The API: what a tool built on the node uses (and the workspace's tests and benches with it).
+/// The message contract (the `elbow-msgs` crate).
+pub use elbow_msgs as messages;
+/// Subject calibration.
 pub mod calibrate;
-/// Child processes killed and reaped on drop: public for the integration tests only.
-pub mod child;
+/// Numeric CSV columns by header name.
+pub mod columns;
+/// The layered configuration and its one translation to the libraries' settings.
+pub mod config;
+/// iceoryx2 nodes, services and ports with the node's settings: what a source or a recorder
+/// needs to talk to the node.
+pub mod ipc;
+/// The per-tick computation shared by `offline` and the live node.
+pub mod pipeline;
+/// Readers and the writer of recordings.
+pub mod recording;
+/// The paper's comparison table and the plots.
+pub mod report;
+/// The 1 kHz loop, into which a [`rt::TickHandler`] plugs.
+pub mod rt;
+/// Seeded synthetic sEMG with a known answer.
+pub mod synth;
+/// A recording cut into what a live source sends each millisecond.
+pub mod tick_blocks;
+
+// The binary's: the command line and one module per subcommand (`src/main.rs` calls them).
 pub mod cli;
 pub mod commands;
-pub mod config;
-pub mod control;
-pub mod ipc;
-pub use elbow_msgs as messages;
-pub mod pipeline;
-pub mod recording;
-pub mod report;
-pub mod rt;
-pub mod shutdown;
-pub mod simulation;
-pub mod source;
-pub mod synth;
-pub mod table;
+
+// Public for the workspace's integration tests only, not API: the latency harness (its
+// result type is read by the smoke test) and the keeper of child processes.
+pub mod bench;
+pub mod child;
+
+// Internal.
+mod control;
+mod shutdown;
+mod simulation;

@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Context;
 use nms_core::{ElbowModel, ModelConfig, ModelOutput, Muscle, N_MUSCLES};
 
-use crate::table::{Columns, TableError};
+use crate::columns::{Columns, ColumnsError};
 
 /// Angles and activations, one row per model tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,7 +20,7 @@ pub struct ModelInput {
 impl ModelInput {
     /// Reads `time_s`, `elbow_angle_deg` and `<M>_activation` for every muscle; every value must
     /// be finite (a NaN angle is an error naming its line).
-    pub fn read_csv(path: &Path) -> Result<Self, TableError> {
+    pub fn read_csv(path: &Path) -> Result<Self, ColumnsError> {
         let activation_names: Vec<String> = Muscle::ALL
             .iter()
             .map(|m| format!("{}_activation", m.name()))

@@ -61,7 +61,7 @@ fn short_run_reports_every_figure_and_leaves_nothing_behind() {
     assert!(
         stdout.contains(&format!(
             "| {} | idle |",
-            rt_node::bench::table::PIPELINE_FIGURE
+            rt_node::bench::summary::PIPELINE_FIGURE
         )),
         "{stdout}"
     );

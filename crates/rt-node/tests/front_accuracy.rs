@@ -11,8 +11,8 @@ use std::path::Path;
 use std::process::Command;
 
 use nms_core::{pearson_r, Muscle};
+use rt_node::columns::Columns;
 use rt_node::messages::status;
-use rt_node::table::Columns;
 
 /// Runs `offline` on the synthetic recording with `layer` as the only `--config` file.
 fn offline(input: &Path, name: &str, layer: &str) -> Columns {

@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use nms_core::Muscle;
+use rt_node::columns::Columns;
 use rt_node::messages::status;
 use rt_node::recording::native::{EmgBlock, JointRecord, NativeHeader, NativeRecord, NativeWriter};
-use rt_node::table::Columns;
 
 const FS_HZ: f64 = 2000.0;
 

@@ -7,8 +7,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use rt_node::columns::Columns;
 use rt_node::messages::status;
-use rt_node::table::Columns;
 
 fn config_file() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/pyomeca_c3d.toml")

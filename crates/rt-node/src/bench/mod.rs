@@ -9,7 +9,7 @@
 //!
 //! Module map: [`roles`] (the hidden `bench-role` subcommands), [`instrumented_node`] (the
 //! node as `run` builds it, plus timing of the pipeline alone), [`process`] (children), [`harness`]
-//! (scenarios), [`table`] and [`budget`] (what is printed), [`group_delay`].
+//! (scenarios), [`summary`] and [`budget`] (what is printed), [`group_delay`].
 
 pub mod budget;
 pub mod group_delay;
@@ -18,7 +18,7 @@ pub mod instrumented_node;
 pub mod process;
 pub mod report;
 pub mod roles;
-pub mod table;
+pub mod summary;
 
 use serde::{Deserialize, Serialize};
 
@@ -97,10 +97,10 @@ impl BenchResults {
                 "idle"
             };
             let at = |figure: &str| format!("{} {mode}: {figure}", result.scenario.label);
-            for row in table::rows(result) {
+            for row in summary::rows(result) {
                 // The IPC ping runs only in the main row.
                 let ping_row = row.figure.starts_with("send → receive");
-                let instrumented_only_row = row.figure == table::PIPELINE_FIGURE;
+                let instrumented_only_row = row.figure == summary::PIPELINE_FIGURE;
                 if (ping_row && !result.scenario.with_ping)
                     || (instrumented_only_row && self.node != NodeKind::Instrumented)
                 {
@@ -110,7 +110,7 @@ impl BenchResults {
                     missing.push(at(row.figure));
                 }
             }
-            for (name, value) in table::counters(result) {
+            for (name, value) in summary::counters(result) {
                 if !value.is_some_and(f64::is_finite) {
                     missing.push(at(name));
                 }
@@ -142,8 +142,8 @@ impl BenchResults {
             p.commit,
             p.date_utc,
             p.command,
-            table::render_main(&main),
-            table::render_scaling(&self.results),
+            summary::render_main(&main),
+            summary::render_scaling(&self.results),
             budget::render_budget(&self.budget),
             self.leftovers.own_services,
             self.leftovers.new_ipc_files.len(),

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use nms_core::{Muscle, N_MUSCLES};
 
+use crate::columns::{Columns, ColumnsError};
 use crate::config::PerMuscle;
-use crate::table::{Columns, TableError};
 
 /// What drives the muscles in a trial file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,7 +23,7 @@ pub enum Drive {
 #[derive(Debug, thiserror::Error)]
 pub enum TrialError {
     #[error(transparent)]
-    Table(#[from] TableError),
+    Columns(#[from] ColumnsError),
     #[error("{path}: has neither raw EMG columns (`{emg}`) nor activation columns (`{act}`)")]
     NoDrive {
         path: PathBuf,
@@ -200,8 +200,8 @@ impl TrialRows {
     }
 }
 
-fn read_header(path: &Path) -> Result<Vec<String>, TableError> {
-    let read_err = |e: csv::Error| TableError::Read {
+fn read_header(path: &Path) -> Result<Vec<String>, ColumnsError> {
+    let read_err = |e: csv::Error| ColumnsError::Read {
         path: path.to_path_buf(),
         message: e.to_string(),
     };

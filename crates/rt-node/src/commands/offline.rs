@@ -10,7 +10,7 @@ use crate::config::{design, Config};
 use crate::messages::TorqueSample;
 use crate::pipeline::{Pipeline, TickOutput};
 use crate::recording::Recording;
-use crate::source::TickBlocks;
+use crate::tick_blocks::TickBlocks;
 
 /// Stream time of the first sample: any non-zero value (0 means "no EMG yet" in a sample).
 const BASE_NS: u64 = 1_000_000_000;

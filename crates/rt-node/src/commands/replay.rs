@@ -1,6 +1,6 @@
 //! `rt-node replay`: publishes a recording on the EMG and joint-state services, one tick of the
 //! recording per millisecond: the tick's joint state, then the EMG samples that complete it
-//! (what `offline` feeds its pipeline, see `crate::source`).
+//! (what `offline` feeds its pipeline, see `crate::tick_blocks`).
 //!
 //! Stamps are on the recording's timeline from the moment the replay starts, whatever the
 //! speed; the node judges staleness by arrival, so `--speed` and `--fast` stay fresh.
@@ -14,7 +14,7 @@ use crate::messages::EmgFrame;
 use crate::recording::Recording;
 use crate::rt::clock::{monotonic_now_ns, sleep_until_ns};
 use crate::shutdown;
-use crate::source::TickBlocks;
+use crate::tick_blocks::TickBlocks;
 
 const NS_PER_MS: f64 = 1e6;
 

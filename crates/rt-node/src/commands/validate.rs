@@ -6,13 +6,13 @@ use std::path::{Path, PathBuf};
 use nms_core::{ModelOutput, Muscle, N_MUSCLES};
 
 use crate::cli::ValidateArgs;
+use crate::columns::Columns;
 use crate::config::design::command_line_model;
 use crate::config::PresetName;
 use crate::report::{
     comparison_table, plot_muscle_torques, plot_net_moment, Panel, Series, TableRow,
 };
 use crate::simulation::{simulate, ModelInput};
-use crate::table::Columns;
 
 /// Reference columns: OpenSim's `MuscleAnalysis` names (see `shared/reference/opensim/README.md`).
 const NET_MOMENT: &str = "net_elbow_muscle_moment_Nm";

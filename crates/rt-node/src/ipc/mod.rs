@@ -14,14 +14,14 @@ mod error;
 mod node;
 mod publisher;
 mod service;
-mod source;
+mod source_publishers;
 mod subscriber;
 
 pub use error::{IpcError, PublishError};
 pub use node::{cleanup_dead_nodes, create_node, DeadNodeCleanup};
 pub use publisher::{NotifyingPublisher, PublisherRole};
 pub use service::{open_or_create_event, open_or_create_pubsub, ServiceSettings};
-pub use source::SourcePublishers;
+pub use source_publishers::SourcePublishers;
 pub use subscriber::{InputSubscriber, ReceiveSummary};
 
 /// The iceoryx2 service variant used everywhere: inter-process, shared memory.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 /// Why the wanted columns could not be read.
 #[derive(Debug, thiserror::Error)]
-pub enum TableError {
+pub enum ColumnsError {
     #[error("{path}: cannot read: {message}")]
     Read { path: PathBuf, message: String },
     #[error("{path}: missing column `{column}`")]
@@ -42,8 +42,8 @@ impl Columns {
     /// Reads `wanted` from `path`; fails on a missing column, a short row or a cell that is not a
     /// number (`NaN` and `inf` parse; callers that need finite values check them with
     /// [`Columns::require_finite`]).
-    pub fn read(path: &Path, wanted: &[&str]) -> Result<Self, TableError> {
-        let read_err = |e: &dyn std::fmt::Display| TableError::Read {
+    pub fn read(path: &Path, wanted: &[&str]) -> Result<Self, ColumnsError> {
+        let read_err = |e: &dyn std::fmt::Display| ColumnsError::Read {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
@@ -58,7 +58,7 @@ impl Columns {
                 header
                     .iter()
                     .position(|h| h == *name)
-                    .ok_or_else(|| TableError::MissingColumn {
+                    .ok_or_else(|| ColumnsError::MissingColumn {
                         path: path.to_path_buf(),
                         column: name.to_string(),
                     })
@@ -69,7 +69,7 @@ impl Columns {
         for record in reader.records() {
             let record = record.map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
-                TableError::BadRow {
+                ColumnsError::BadRow {
                     path: path.to_path_buf(),
                     line,
                     message: e.to_string(),
@@ -78,7 +78,7 @@ impl Columns {
             let line = record.position().map_or(0, |p| p.line());
             for (k, &i) in index.iter().enumerate() {
                 let cell = record.get(i).unwrap_or("");
-                let v = cell.parse::<f64>().map_err(|_| TableError::NotANumber {
+                let v = cell.parse::<f64>().map_err(|_| ColumnsError::NotANumber {
                     path: path.to_path_buf(),
                     line,
                     column: wanted[k].to_string(),
@@ -89,7 +89,7 @@ impl Columns {
             lines.push(line);
         }
         if lines.is_empty() {
-            return Err(TableError::Empty {
+            return Err(ColumnsError::Empty {
                 path: path.to_path_buf(),
             });
         }
@@ -112,10 +112,10 @@ impl Columns {
     }
 
     /// Fails on the first NaN or infinite value of column `k`, naming its line.
-    pub fn require_finite(&self, k: usize) -> Result<(), TableError> {
+    pub fn require_finite(&self, k: usize) -> Result<(), ColumnsError> {
         match self.values[k].iter().position(|v| !v.is_finite()) {
             None => Ok(()),
-            Some(row) => Err(TableError::NotANumber {
+            Some(row) => Err(ColumnsError::NotANumber {
                 path: self.path.clone(),
                 line: self.lines[row],
                 column: self.names[k].clone(),
