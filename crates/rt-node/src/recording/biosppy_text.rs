@@ -7,8 +7,9 @@
 
 use std::path::Path;
 
-use super::table::{parse_cell, shorten};
-use super::{text_of, EmgData, Recording, RecordingError};
+use super::data::{EmgData, Recording};
+use super::error::RecordingError;
+use super::table::{parse_cell, shorten, text_of};
 
 /// Parses a Simple Text Format file; `path` names it in messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {

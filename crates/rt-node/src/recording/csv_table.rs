@@ -6,8 +6,9 @@
 
 use std::path::Path;
 
+use super::data::Recording;
+use super::error::RecordingError;
 use super::table::{csv_error, parse_cell, AngleColumn, LineCounter, Row, Table};
-use super::{Recording, RecordingError};
 
 /// Name of the time column, in seconds.
 pub const TIME_COLUMN: &str = "time_s";

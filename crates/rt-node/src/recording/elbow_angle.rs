@@ -1,37 +1,48 @@
-//! The elbow flexion angle from C3D markers.
+//! The elbow flexion angle from marker trajectories (a C3D file's POINT data).
 //!
 //! Each of the three `[markers]` config entries (`shoulder`, `elbow`, `wrist`) names one marker,
 //! or several joined by `+` whose midpoint is used (`EPICl+EPICm`: the elbow centre between the
-//! epicondyles). A label matches a C3D label exactly or after a `Subject:` prefix.
+//! epicondyles). A label matches a trajectory's label exactly or after a `Subject:` prefix.
 //!
 //! Flexion = 180° − the angle between (shoulder − elbow) and (wrist − elbow), so 0° is full
 //! extension (interfaces.md `JointState.angle_rad`).
 //!
 //! Gap policy, per marker and before the midpoint and angle are taken: a frame where the marker
-//! is invalid (see [`c3d`](super::c3d)) is filled by linear interpolation between the nearest
-//! valid frames before and after it, however long the gap. Before the first and after the last
-//! valid frame the marker is held at that frame's position. Every marker with a gap yields a
-//! [`LoadWarning::MarkerGaps`] with the number of filled frames and the longest gap, so a
-//! long bridged gap is visible. A marker with no valid frame at all means no angle.
+//! is invalid (`None`; the C3D reader's rule is in [`c3d`](super::c3d)) is filled by linear
+//! interpolation between the nearest valid frames before and after it, however long the gap.
+//! Before the first and after the last valid frame the marker is held at that frame's position.
+//! Every marker with a gap yields a [`LoadWarning::MarkerGaps`] with the number of filled frames
+//! and the longest gap, so a long bridged gap is visible. A marker with no valid frame at all
+//! means no angle.
 
-use super::c3d::C3dFile;
-use super::{AngleTrack, LoadWarning};
+use super::data::{AngleTrack, LoadWarning};
 use crate::config::Markers;
 
-/// The angle track at the point rate, and a warning for each marker whose gaps were filled.
+/// Marker positions sampled at one rate, frame-major, as a motion-capture file stores them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerTrajectories<'a> {
+    pub rate_hz: f64,
+    pub n_frames: usize,
+    pub labels: &'a [String],
+    /// `positions[frame * labels.len() + marker]`, `None` where the marker is invalid.
+    pub positions: &'a [Option<[f64; 3]>],
+}
+
+/// The angle track at the markers' rate, and a warning for each marker whose gaps were filled.
 /// `Err` says why no angle can be derived (a label absent, ambiguous or never valid).
 pub fn from_markers(
-    c3d: &C3dFile,
+    trajectories: &MarkerTrajectories,
     markers: &Markers,
 ) -> Result<(AngleTrack, Vec<LoadWarning>), String> {
+    let n_frames = trajectories.n_frames;
     let mut warnings = Vec::new();
     let mut joint_centre = |role: &str, spec: &str| -> Result<Vec<[f64; 3]>, String> {
-        let mut sum = vec![[0.0; 3]; c3d.n_frames];
+        let mut sum = vec![[0.0; 3]; n_frames];
         let parts: Vec<&str> = spec.split('+').map(str::trim).collect();
         for label in &parts {
-            let index = find_marker(&c3d.point_labels, label)
+            let index = find_marker(trajectories.labels, label)
                 .map_err(|p| format!("{role} marker `{label}`: {p}"))?;
-            let (filled, gaps) = filled_trajectory(c3d, index)
+            let (filled, gaps) = filled_trajectory(trajectories, index)
                 .ok_or_else(|| format!("{role} marker `{label}` has no valid frame"))?;
             if let Some(gaps) = gaps {
                 warnings.push(gaps);
@@ -47,7 +58,7 @@ pub fn from_markers(
     let shoulder = joint_centre("shoulder", &markers.shoulder)?;
     let elbow = joint_centre("elbow", &markers.elbow)?;
     let wrist = joint_centre("wrist", &markers.wrist)?;
-    let elbow_angle_deg = (0..c3d.n_frames)
+    let elbow_angle_deg = (0..n_frames)
         .map(|f| flexion_deg(shoulder[f], elbow[f], wrist[f]))
         .collect();
     let track = AngleTrack {
@@ -55,8 +66,8 @@ pub fn from_markers(
             "markers {}, {}, {}",
             markers.shoulder, markers.elbow, markers.wrist
         ),
-        times_s: (0..c3d.n_frames)
-            .map(|f| f as f64 / c3d.point_rate_hz)
+        times_s: (0..n_frames)
+            .map(|f| f as f64 / trajectories.rate_hz)
             .collect(),
         elbow_angle_deg,
     };
@@ -106,10 +117,13 @@ fn find_marker(labels: &[String], label: &str) -> Result<usize, String> {
 
 /// The marker's position in every frame with gaps filled, and a warning if there were gaps;
 /// `None` if it is never valid.
-fn filled_trajectory(c3d: &C3dFile, index: usize) -> Option<(Vec<[f64; 3]>, Option<LoadWarning>)> {
-    let n_points = c3d.point_labels.len();
-    let raw: Vec<Option<[f64; 3]>> = (0..c3d.n_frames)
-        .map(|f| c3d.points[f * n_points + index])
+fn filled_trajectory(
+    trajectories: &MarkerTrajectories,
+    index: usize,
+) -> Option<(Vec<[f64; 3]>, Option<LoadWarning>)> {
+    let n_markers = trajectories.labels.len();
+    let raw: Vec<Option<[f64; 3]>> = (0..trajectories.n_frames)
+        .map(|f| trajectories.positions[f * n_markers + index])
         .collect();
     let valid: Vec<usize> = (0..raw.len()).filter(|&f| raw[f].is_some()).collect();
     let (&first, &last) = (valid.first()?, valid.last()?);
@@ -141,7 +155,7 @@ fn filled_trajectory(c3d: &C3dFile, index: usize) -> Option<(Vec<[f64; 3]>, Opti
             .max()
             .unwrap_or(0);
         LoadWarning::MarkerGaps {
-            label: c3d.point_labels[index].clone(),
+            label: trajectories.labels[index].clone(),
             missing_frames: missing,
             longest_gap_frames: longest,
         }
@@ -161,24 +175,18 @@ mod tests {
         assert!((flexion_deg(s, e, [0.0, 1.0, 250.0]) - 179.77081).abs() < 1e-4);
     }
 
-    fn file_with_gaps() -> C3dFile {
-        let frame = |x: f64| Some([x, 0.0, 0.0]);
-        C3dFile {
-            point_rate_hz: 100.0,
-            analog_rate_hz: 0.0,
-            n_frames: 6,
-            point_labels: vec!["S:M".into()],
-            point_units: "mm".into(),
-            points: vec![None, frame(1.0), None, None, frame(4.0), None],
-            analog_labels: vec![],
-            analog_units: vec![],
-            analog: vec![],
-        }
-    }
-
     #[test]
     fn interior_gaps_are_linear_and_end_gaps_are_held() {
-        let (filled, warning) = filled_trajectory(&file_with_gaps(), 0).unwrap();
+        let frame = |x: f64| Some([x, 0.0, 0.0]);
+        let labels = ["S:M".to_string()];
+        let positions = [None, frame(1.0), None, None, frame(4.0), None];
+        let trajectories = MarkerTrajectories {
+            rate_hz: 100.0,
+            n_frames: 6,
+            labels: &labels,
+            positions: &positions,
+        };
+        let (filled, warning) = filled_trajectory(&trajectories, 0).unwrap();
         let x: Vec<f64> = filled.iter().map(|p| p[0]).collect();
         assert_eq!(x, [1.0, 1.0, 2.0, 3.0, 4.0, 4.0]);
         assert_eq!(

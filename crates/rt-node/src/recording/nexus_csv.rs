@@ -8,8 +8,9 @@
 
 use std::path::Path;
 
+use super::data::{volts_per_unit, EmgData, Recording};
+use super::error::RecordingError;
 use super::table::{csv_error, parse_cell, shorten, LineCounter};
-use super::{volts_per_unit, EmgData, Recording, RecordingError};
 
 /// Parses the `Devices` section of a Nexus CSV export; `path` names it in messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {

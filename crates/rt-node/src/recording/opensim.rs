@@ -14,8 +14,9 @@
 
 use std::path::Path;
 
-use super::table::{parse_cell, shorten, AngleColumn, Row, Table};
-use super::{text_of, Recording, RecordingError};
+use super::data::Recording;
+use super::error::RecordingError;
+use super::table::{parse_cell, shorten, text_of, AngleColumn, Row, Table};
 
 /// Angle column in degrees whatever the header says.
 const ANGLE_DEG_COLUMN: &str = "elbow_angle_deg";

@@ -5,7 +5,8 @@
 
 use std::path::Path;
 
-use super::{AngleTrack, EmgData, Recording, RecordingError};
+use super::data::{AngleTrack, EmgData, Recording};
+use super::error::RecordingError;
 
 /// Suffix that marks a column as EMG in volts (interfaces.md).
 pub(crate) const EMG_SUFFIX: &str = "_emg_v";
@@ -227,4 +228,20 @@ pub(crate) fn shorten(text: &str) -> String {
         s.push('…');
     }
     s.replace(['\n', '\r'], " ")
+}
+
+/// Text of a file as UTF-8, or an error naming the first bad line.
+pub(crate) fn text_of<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str, RecordingError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64
+            + 1;
+        RecordingError::TextHeader {
+            path: path.to_path_buf(),
+            line,
+            problem: "not UTF-8 text".into(),
+        }
+    })
 }

@@ -15,8 +15,9 @@
 
 use std::path::Path;
 
-use super::table::{parse_cell, shorten};
-use super::{text_of, volts_per_unit, AngleTrack, EmgData, LoadWarning, Recording, RecordingError};
+use super::data::{volts_per_unit, AngleTrack, EmgData, LoadWarning, Recording};
+use super::error::RecordingError;
+use super::table::{parse_cell, shorten, text_of};
 
 /// The dataset's sample rate (UCI description), used when no header line states one.
 const DEFAULT_RATE_HZ: f64 = 1000.0;
