@@ -1,15 +1,14 @@
-//! `rt-node record`: the three services into one native file, until `--seconds` have passed or
-//! SIGINT/SIGTERM. The file's header needs the EMG rate, so the writer opens at the first EMG
-//! frame; what arrives before it is kept and written right after the header.
+//! `rt-node record`: the three services into one native file ([`NativeRecorder`]), until
+//! `--seconds` have passed or SIGINT/SIGTERM.
 
-use std::path::Path;
 use std::time::Duration;
 
 use crate::cli::RecordArgs;
 use crate::config::Config;
 use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
-use crate::messages::{EmgFrame, JointState, TorqueSample, MAX_CHANNELS};
-use crate::recording::native::{EmgBlock, JointRecord, NativeHeader, NativeRecord, NativeWriter};
+use crate::messages::{EmgFrame, JointState, TorqueSample};
+use crate::recording::native::NativeRecorder;
+use crate::recording::RecordingError;
 use crate::rt::clock::monotonic_now_ns;
 use crate::shutdown;
 
@@ -37,33 +36,18 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     shutdown::install()?;
     let end_ns = args.seconds.map(|s| monotonic_now_ns() + (s * 1e9) as u64);
 
-    let mut file = LazyWriter::new(&args.output);
+    let mut file = NativeRecorder::new(&args.output);
     let mut counts = [0u64; 3];
     while !shutdown::requested() && end_ns.is_none_or(|end| monotonic_now_ns() < end) {
         // The first write error of this pass ends the recording (receive callbacks cannot `?`).
-        let mut result: Result<(), String> = Ok(());
-        joint.receive_each(|s| {
-            counts[1] += 1;
-            if result.is_ok() {
-                result = file.write(NativeRecord::Joint(JointRecord::from(s)));
-            }
-        });
-        emg.receive_each(|f| {
-            counts[0] += 1;
-            if result.is_ok() {
-                result = file.write_emg(f);
-            }
-        });
-        torque.receive_each(|t| {
-            counts[2] += 1;
-            if result.is_ok() {
-                result = file.write(NativeRecord::Torque(*t));
-            }
-        });
-        result.map_err(anyhow::Error::msg)?;
+        let mut result = Ok(());
+        joint.receive_each(|s| keep(&mut result, &mut counts[1], || file.write_joint(s)));
+        emg.receive_each(|f| keep(&mut result, &mut counts[0], || file.write_emg(f)));
+        torque.receive_each(|t| keep(&mut result, &mut counts[2], || file.write_torque(t)));
+        result.map_err(one_line)?;
         std::thread::sleep(POLL);
     }
-    let frames = file.finish()?;
+    let frames = file.finish().map_err(one_line)?;
     println!(
         "recorded {}: {} EMG frames, {} joint states, {} torque samples ({frames} frames)",
         args.output.display(),
@@ -74,70 +58,19 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Holds records until the first EMG frame gives the header its rate and channel count.
-struct LazyWriter<'a> {
-    path: &'a Path,
-    writer: Option<NativeWriter>,
-    pending: Vec<NativeRecord>,
+/// Counts one message and writes it, unless a write of this pass has failed already.
+fn keep(
+    result: &mut Result<(), RecordingError>,
+    count: &mut u64,
+    write: impl FnOnce() -> Result<(), RecordingError>,
+) {
+    *count += 1;
+    if result.is_ok() {
+        *result = write();
+    }
 }
 
-impl<'a> LazyWriter<'a> {
-    fn new(path: &'a Path) -> Self {
-        Self {
-            path,
-            writer: None,
-            pending: Vec::new(),
-        }
-    }
-
-    fn open(&mut self, rate_hz: f64, n_channels: usize) -> Result<&mut NativeWriter, String> {
-        if self.writer.is_none() {
-            let labels = (0..n_channels).map(|c| format!("ch{c}")).collect();
-            let header = NativeHeader::new(rate_hz, labels, vec!["V".to_owned(); n_channels]);
-            let mut writer = NativeWriter::create(self.path, &header).map_err(|e| e.to_string())?;
-            for record in self.pending.drain(..) {
-                writer.write_frame(&record).map_err(|e| e.to_string())?;
-            }
-            self.writer = Some(writer);
-        }
-        Ok(self.writer.as_mut().expect("opened above"))
-    }
-
-    fn write_emg(&mut self, frame: &EmgFrame) -> Result<(), String> {
-        let n_channels = frame.channels_in_use();
-        let samples = (0..frame.samples_in_use())
-            .flat_map(|s| {
-                frame.samples[s * MAX_CHANNELS..s * MAX_CHANNELS + n_channels]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        let block = NativeRecord::Emg(EmgBlock {
-            t_ns: frame.t_ns,
-            sample_rate_hz: frame.sample_rate_hz,
-            n_channels: n_channels as u32,
-            samples,
-        });
-        self.open(f64::from(frame.sample_rate_hz), n_channels)?
-            .write_frame(&block)
-            .map_err(|e| e.to_string())
-    }
-
-    fn write(&mut self, record: NativeRecord) -> Result<(), String> {
-        match &mut self.writer {
-            Some(w) => w.write_frame(&record).map_err(|e| e.to_string()),
-            None => {
-                self.pending.push(record);
-                Ok(())
-            }
-        }
-    }
-
-    /// Closes the file; with no EMG at all, the header says rate 0 and no channels.
-    fn finish(mut self) -> anyhow::Result<u64> {
-        if self.writer.is_none() {
-            self.open(0.0, 0).map_err(anyhow::Error::msg)?;
-        }
-        Ok(self.writer.take().expect("opened").finish()?)
-    }
+/// The error's own message only: it already names its I/O cause.
+fn one_line(err: RecordingError) -> anyhow::Error {
+    anyhow::Error::msg(err.to_string())
 }

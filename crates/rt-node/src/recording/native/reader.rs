@@ -1,0 +1,334 @@
+//! Reading a native file: the preamble and header checked against this build, the frames up to
+//! the last whole one, and their conversion into a [`Recording`].
+
+use std::path::Path;
+
+use super::format::{
+    interface_muscle_order, NativeHeader, NativeRecord, FORMAT_VERSION, FRAME_HEAD_BYTES, MAGIC,
+    MAX_FRAME_BYTES, PREAMBLE_BYTES,
+};
+use crate::messages::MSG_VERSION;
+use crate::recording::data::{AngleTrack, EmgData, LoadWarning, Recording};
+use crate::recording::error::RecordingError;
+
+/// Highest EMG rate a header may state; anything above is a damaged header.
+const MAX_SAMPLE_RATE_HZ: f64 = 1.0e6;
+/// A gap between EMG blocks longer than this many samples is an error rather than NaN filling.
+const MAX_GAP_SAMPLES: u64 = 10_000_000;
+
+/// Where a cut file stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Truncation {
+    /// Whole frames read.
+    pub frames_read: u64,
+    /// Offset of the incomplete frame.
+    pub byte_offset: u64,
+    /// Bytes from there to the end of the file.
+    pub bytes_ignored: u64,
+}
+
+/// A native file read into memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NativeFile {
+    pub header: NativeHeader,
+    pub records: Vec<NativeRecord>,
+    /// `Some` if the file ends inside a frame.
+    pub truncation: Option<Truncation>,
+}
+
+impl NativeFile {
+    /// Reads a native file from disk.
+    pub fn read(path: impl AsRef<Path>) -> Result<NativeFile, RecordingError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|source| RecordingError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&bytes, path)
+    }
+
+    /// Decodes a native file held in memory; `path` names it in messages.
+    pub fn parse(data: &[u8], path: &Path) -> Result<NativeFile, RecordingError> {
+        let (header, header_end) = read_header(data, path)?;
+        let (records, truncation) = read_frames(data, header_end, path)?;
+        Ok(NativeFile {
+            header,
+            records,
+            truncation,
+        })
+    }
+
+    /// The EMG blocks as one uniform stream (NaN across a gap between blocks, with a warning),
+    /// the joint states as the angle track; torque records are not part of a [`Recording`].
+    pub fn into_recording(self, path: &Path) -> Result<Recording, RecordingError> {
+        let n_channels = self.header.channel_labels.len();
+        let rate = self.header.sample_rate_hz;
+        let mut samples: Vec<f64> = Vec::new();
+        let mut t0_ns: Option<u64> = None;
+        let mut angle = AngleTrack {
+            source_label: "joint states".into(),
+            times_s: Vec::new(),
+            elbow_angle_deg: Vec::new(),
+        };
+        let mut warnings = Vec::new();
+        for (index, record) in self.records.iter().enumerate() {
+            let frame_error = |problem: String| RecordingError::NativeFrame {
+                path: path.to_path_buf(),
+                frame_index: index as u64,
+                byte_offset: 0,
+                problem,
+            };
+            match record {
+                NativeRecord::Emg(block) => {
+                    if block.n_channels as usize != n_channels
+                        || block.samples.len() % n_channels.max(1) != 0
+                    {
+                        return Err(frame_error(format!(
+                            "EMG block of {} channels and {} values; the header has {n_channels} channels",
+                            block.n_channels,
+                            block.samples.len()
+                        )));
+                    }
+                    let rate_error = (block.sample_rate_hz as f64 - rate).abs() / rate;
+                    // f32 against the header's f64: 1e-6 is ten f32 roundings.
+                    let rate_matches = rate_error <= 1e-6; // false for NaN
+                    if !rate_matches {
+                        return Err(frame_error(format!(
+                            "EMG block at {} Hz; the header says {rate} Hz",
+                            block.sample_rate_hz
+                        )));
+                    }
+                    let t0 = *t0_ns.get_or_insert(block.t_ns);
+                    let have = (samples.len() / n_channels.max(1)) as f64;
+                    let position = (block.t_ns as f64 - t0 as f64) * 1e-9 * rate;
+                    let gap = (position - have).round();
+                    if gap < 0.0 {
+                        return Err(frame_error(format!(
+                            "EMG block at {} ns overlaps the previous one",
+                            block.t_ns
+                        )));
+                    }
+                    if gap > 0.0 {
+                        if gap > MAX_GAP_SAMPLES as f64 {
+                            return Err(frame_error(format!(
+                                "gap of {gap} samples before this EMG block"
+                            )));
+                        }
+                        warnings.push(LoadWarning::EmgGap {
+                            frame_index: index as u64,
+                            missing_samples: gap as u64,
+                        });
+                        samples.resize(samples.len() + gap as usize * n_channels, f64::NAN);
+                    }
+                    samples.extend(block.samples.iter().map(|&v| v as f64));
+                }
+                NativeRecord::Joint(joint) => {
+                    let t_s = joint.t_ns as f64 * 1e-9;
+                    if angle.times_s.last().is_some_and(|&last| t_s <= last) {
+                        return Err(frame_error(format!(
+                            "joint state at {} ns does not advance",
+                            joint.t_ns
+                        )));
+                    }
+                    angle.times_s.push(t_s);
+                    angle.elbow_angle_deg.push(joint.angle_rad.to_degrees());
+                }
+                NativeRecord::Torque(_) => {}
+            }
+        }
+        if let Some(t) = self.truncation {
+            warnings.push(LoadWarning::Truncated {
+                frames_read: t.frames_read,
+                byte_offset: t.byte_offset,
+                bytes_ignored: t.bytes_ignored,
+            });
+        }
+        Ok(Recording {
+            source: path.to_path_buf(),
+            emg: EmgData {
+                sample_rate_hz: rate,
+                labels: self.header.channel_labels,
+                units: self.header.units,
+                t0_s: t0_ns.unwrap_or(0) as f64 * 1e-9,
+                samples,
+            },
+            angle: Some(angle).filter(|a| !a.times_s.is_empty()),
+            warnings,
+        })
+    }
+}
+
+/// The preamble and header, checked against this build; returns the header and where the
+/// frames start.
+fn read_header(data: &[u8], path: &Path) -> Result<(NativeHeader, usize), RecordingError> {
+    let error = |byte_offset: usize, field: &'static str, problem: String| {
+        header_error(path, byte_offset, field, problem)
+    };
+    if data.len() < PREAMBLE_BYTES {
+        return Err(error(
+            data.len(),
+            "preamble",
+            format!(
+                "file is {} bytes, shorter than the {PREAMBLE_BYTES}-byte preamble",
+                data.len()
+            ),
+        ));
+    }
+    if &data[..8] != MAGIC {
+        return Err(error(
+            0,
+            "magic",
+            "not a native recording (no `EMGELBOW`)".into(),
+        ));
+    }
+    let version = u16::from_le_bytes([data[8], data[9]]);
+    if version != FORMAT_VERSION {
+        return Err(error(
+            8,
+            "format version",
+            format!("{version}, this build reads {FORMAT_VERSION}"),
+        ));
+    }
+    let header_len = u32_at(data, 10) as usize;
+    let header_crc = u32_at(data, 14);
+    let header_end = PREAMBLE_BYTES
+        .checked_add(header_len)
+        .filter(|&e| e <= data.len())
+        .ok_or_else(|| {
+            error(
+                10,
+                "header length",
+                format!(
+                    "{header_len} bytes, but the file ends at byte {}",
+                    data.len()
+                ),
+            )
+        })?;
+    let header_bytes = &data[PREAMBLE_BYTES..header_end];
+    if crc32fast::hash(header_bytes) != header_crc {
+        return Err(error(PREAMBLE_BYTES, "header", "CRC-32 mismatch".into()));
+    }
+    let header: NativeHeader = postcard::from_bytes(header_bytes)
+        .map_err(|e| error(PREAMBLE_BYTES, "header", format!("does not decode: {e}")))?;
+    check_header(&header, path)?;
+    Ok((header, header_end))
+}
+
+/// A decoded header this build can read records under: same `MSG_VERSION` and muscle order, a
+/// plausible rate, a unit per channel.
+fn check_header(header: &NativeHeader, path: &Path) -> Result<(), RecordingError> {
+    let error =
+        |field: &'static str, problem: String| header_error(path, PREAMBLE_BYTES, field, problem);
+    if header.msg_version != MSG_VERSION {
+        return Err(error(
+            "msg_version",
+            format!("{}, this build reads {MSG_VERSION}", header.msg_version),
+        ));
+    }
+    if header.muscle_order != interface_muscle_order() {
+        return Err(error(
+            "muscle_order",
+            format!(
+                "{:?}, expected {:?}",
+                header.muscle_order,
+                interface_muscle_order()
+            ),
+        ));
+    }
+    if !(header.sample_rate_hz > 0.0 && header.sample_rate_hz <= MAX_SAMPLE_RATE_HZ) {
+        return Err(error(
+            "sample_rate_hz",
+            format!(
+                "{} Hz is not in (0, {MAX_SAMPLE_RATE_HZ}]",
+                header.sample_rate_hz
+            ),
+        ));
+    }
+    if header.units.len() != header.channel_labels.len() {
+        return Err(error(
+            "units",
+            format!(
+                "{} units for {} channels",
+                header.units.len(),
+                header.channel_labels.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn header_error(
+    path: &Path,
+    byte_offset: usize,
+    field: &'static str,
+    problem: String,
+) -> RecordingError {
+    RecordingError::NativeHeader {
+        path: path.to_path_buf(),
+        byte_offset: byte_offset as u64,
+        field,
+        problem,
+    }
+}
+
+/// The frames from `offset` to the end of the file, and where a cut file stopped.
+fn read_frames(
+    data: &[u8],
+    mut offset: usize,
+    path: &Path,
+) -> Result<(Vec<NativeRecord>, Option<Truncation>), RecordingError> {
+    let mut records = Vec::new();
+    let mut truncation = None;
+    while offset < data.len() {
+        let frame_error = |problem: String| RecordingError::NativeFrame {
+            path: path.to_path_buf(),
+            frame_index: records.len() as u64,
+            byte_offset: offset as u64,
+            problem,
+        };
+        let remaining = data.len() - offset;
+        let cut = |records: &Vec<NativeRecord>| Truncation {
+            frames_read: records.len() as u64,
+            byte_offset: offset as u64,
+            bytes_ignored: remaining as u64,
+        };
+        if remaining < 8 {
+            truncation = Some(cut(&records));
+            break;
+        }
+        let len = u32_at(data, offset);
+        if crc32fast::hash(&data[offset..offset + 4]) != u32_at(data, offset + 4) {
+            return Err(frame_error("length fails its CRC-32".into()));
+        }
+        if len > MAX_FRAME_BYTES {
+            return Err(frame_error(format!(
+                "length {len} exceeds the maximum {MAX_FRAME_BYTES}"
+            )));
+        }
+        let frame_end = offset + FRAME_HEAD_BYTES + len as usize;
+        if frame_end > data.len() {
+            truncation = Some(cut(&records));
+            break;
+        }
+        if crc32fast::hash(&data[offset + FRAME_HEAD_BYTES..frame_end]) != u32_at(data, offset + 8)
+        {
+            return Err(frame_error("payload fails its CRC-32".into()));
+        }
+        let payload = &data[offset + FRAME_HEAD_BYTES..frame_end];
+        let (record, rest): (NativeRecord, _) = postcard::take_from_bytes(payload)
+            .map_err(|e| frame_error(format!("does not decode: {e}")))?;
+        if !rest.is_empty() {
+            return Err(frame_error(format!(
+                "{} bytes after the record",
+                rest.len()
+            )));
+        }
+        records.push(record);
+        offset = frame_end;
+    }
+    Ok((records, truncation))
+}
+
+fn u32_at(data: &[u8], offset: usize) -> u32 {
+    u32::from_le_bytes(data[offset..offset + 4].try_into().expect("4 bytes"))
+}
