@@ -4,11 +4,11 @@
 use std::path::Path;
 
 use libfuzzer_sys::fuzz_target;
-use rt_node::recording::{csv_table, nexus_csv};
+use rt_node::recording::{interface_csv, nexus_csv};
 
 fuzz_target!(|data: &[u8]| {
     for result in [
-        csv_table::parse(data, Path::new("fuzz.csv")),
+        interface_csv::parse(data, Path::new("fuzz.csv")),
         nexus_csv::parse(data, Path::new("fuzz.csv")),
     ] {
         if let Err(e) = result {

@@ -27,7 +27,7 @@ pub struct ComparedRow {
 
 /// Why the table could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum TableError {
+pub enum ComparisonError {
     #[error("a comparison table needs at least one model")]
     NoModels,
     #[error("row {quantity:?} has {found} model entries, the table has {expected} models")]
@@ -47,7 +47,10 @@ pub enum TableError {
 
 /// Computes every row's statistics ([`nms_core::compare`]: α = 0.05), then formats them
 /// with [`format_table`].
-pub fn comparison_table(model_names: &[&str], rows: &[TableRow<'_>]) -> Result<String, TableError> {
+pub fn comparison_table(
+    model_names: &[&str],
+    rows: &[TableRow<'_>],
+) -> Result<String, ComparisonError> {
     format_table(model_names, &compare_rows(model_names, rows)?)
 }
 
@@ -55,7 +58,7 @@ pub fn comparison_table(model_names: &[&str], rows: &[TableRow<'_>]) -> Result<S
 pub fn compare_rows(
     model_names: &[&str],
     rows: &[TableRow<'_>],
-) -> Result<Vec<ComparedRow>, TableError> {
+) -> Result<Vec<ComparedRow>, ComparisonError> {
     rows.iter()
         .map(|row| {
             check_model_count(model_names, row.quantity, row.estimates.len())?;
@@ -67,7 +70,7 @@ pub fn compare_rows(
                     estimate
                         .map(|estimate| compare(estimate, row.reference))
                         .transpose()
-                        .map_err(|source| TableError::Statistics {
+                        .map_err(|source| ComparisonError::Statistics {
                             quantity: row.quantity.to_owned(),
                             model: (*model).to_owned(),
                             source,
@@ -96,9 +99,9 @@ const COLUMNS: [(&str, bool); 6] = [
 ///
 /// Number formats: r to 4 decimals; F and F-crit to 3; p to 3 decimals, or in scientific
 /// notation below 0.001 so that a tiny p does not print as 0.000; NRMSE in percent to 2.
-pub fn format_table(model_names: &[&str], rows: &[ComparedRow]) -> Result<String, TableError> {
+pub fn format_table(model_names: &[&str], rows: &[ComparedRow]) -> Result<String, ComparisonError> {
     if model_names.is_empty() {
-        return Err(TableError::NoModels);
+        return Err(ComparisonError::NoModels);
     }
     let mut header = vec!["Quantity".to_owned()];
     let mut right_aligned = vec![false];
@@ -184,11 +187,15 @@ fn push_line(out: &mut String, cells: &[String], widths: &[usize], right_aligned
     out.push('\n');
 }
 
-fn check_model_count(model_names: &[&str], quantity: &str, found: usize) -> Result<(), TableError> {
+fn check_model_count(
+    model_names: &[&str],
+    quantity: &str,
+    found: usize,
+) -> Result<(), ComparisonError> {
     if found == model_names.len() {
         Ok(())
     } else {
-        Err(TableError::ModelCountMismatch {
+        Err(ComparisonError::ModelCountMismatch {
             quantity: quantity.to_owned(),
             expected: model_names.len(),
             found,
@@ -345,7 +352,7 @@ mod tests {
         let err = comparison_table(&["paper"], &rows).unwrap_err();
         assert_eq!(
             err,
-            TableError::Statistics {
+            ComparisonError::Statistics {
                 quantity: "BRA force (N)".into(),
                 model: "paper".into(),
                 source: StatsError::Constant { series: 1 },
@@ -356,12 +363,12 @@ mod tests {
         let err = comparison_table(&["paper", "double"], &rows).unwrap_err();
         assert!(matches!(
             err,
-            TableError::ModelCountMismatch {
+            ComparisonError::ModelCountMismatch {
                 expected: 2,
                 found: 1,
                 ..
             }
         ));
-        assert_eq!(format_table(&[], &[]), Err(TableError::NoModels));
+        assert_eq!(format_table(&[], &[]), Err(ComparisonError::NoModels));
     }
 }
