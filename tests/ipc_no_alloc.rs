@@ -84,13 +84,13 @@ const TICKS: u64 = 10_000;
 
 /// Touches every sample it is given and reports the thread's system-allocator count at the
 /// first tick and at tick `TICKS`, so the window covers `TICKS` full ticks with publishing.
-struct CountingPipeline {
+struct CountingHandler {
     at_first_tick: Arc<AtomicU64>,
     at_last_tick: Arc<AtomicU64>,
     emg_sum_v: f64,
 }
 
-impl TickHandler for CountingPipeline {
+impl TickHandler for CountingHandler {
     fn on_emg_frame(&mut self, frame: &EmgFrame) {
         for s in 0..frame.samples_in_use() {
             self.emg_sum_v += frame.sample_row(s).unwrap_or(&[]).iter().sum::<f32>() as f64;
@@ -136,7 +136,7 @@ fn rt_loop_calls_the_system_allocator_zero_times_over_10000_ticks() {
     let fallbacks_before = pool_stats().fallbacks;
     let handle = spawn_rt_loop(
         config,
-        CountingPipeline {
+        CountingHandler {
             at_first_tick: at_first_tick.clone(),
             at_last_tick: at_last_tick.clone(),
             emg_sum_v: 0.0,

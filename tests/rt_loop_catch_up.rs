@@ -15,9 +15,9 @@ const STALL: Duration = Duration::from_millis(20);
 const TICKS: u64 = 100;
 
 /// Blocks once, on purpose, for [`STALL`] (a test pipeline: the real one never blocks).
-struct StallingPipeline;
+struct StallingHandler;
 
-impl TickHandler for StallingPipeline {
+impl TickHandler for StallingHandler {
     fn on_emg_frame(&mut self, _frame: &EmgFrame) {}
 
     fn on_tick(&mut self, tick: &TickInfo, _joint: Option<&JointState>, _out: &mut TorqueSample) {
@@ -33,7 +33,7 @@ fn overdue_ticks_after_a_stall_are_catch_up_ticks_not_wake_ups() {
         max_ticks: Some(TICKS),
         ..ipc_support::loop_config("catch_up")
     };
-    let handle = spawn_rt_loop(config, StallingPipeline).unwrap();
+    let handle = spawn_rt_loop(config, StallingHandler).unwrap();
     let stats = handle.stats().clone();
     handle.join().unwrap();
 
