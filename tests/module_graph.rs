@@ -9,11 +9,11 @@
 
 mod module_graph_support;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use module_graph_support::{
-    cycle_messages, cycles, layer_messages, members, workspace_dependencies, ModuleTree,
+    cycle_messages, cycles, layer_messages, members, workspace_dependencies, Member, ModuleTree,
 };
 
 /// The workspace crates each crate may depend on, in any dependency table; a crate not listed
@@ -34,6 +34,8 @@ const CRATE_DEPENDENCIES: &[(&str, &[&str])] = &[
 /// Each crate's top-level modules in layers, bottom first: a module may import modules of its
 /// own layer and of the layers below, never above. Every top-level module is in one layer.
 const LAYERS: &[(&str, &[&[&str]])] = &[
+    // The example controller's two helpers, side by side under its `main`.
+    ("elbow-controller", &[&["options", "summary"]]),
     (
         "emg-filter",
         &[
@@ -111,6 +113,46 @@ fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The workspace's packages with a Cargo.toml under `crates/` and `examples/`.
+fn workspace_members() -> Vec<Member> {
+    let mut all = members(&repo_root().join("crates"));
+    all.extend(members(&repo_root().join("examples")));
+    all
+}
+
+/// What ARCHITECTURE.md names, per package: each module (`a::b`) with its layer, if the table
+/// gives one. A module is the backticked cell of a table row, after the layer number, in the
+/// section whose heading starts with the package's name in backticks.
+fn architecture_modules(text: &str) -> BTreeMap<String, BTreeMap<String, Option<usize>>> {
+    let mut named: BTreeMap<String, BTreeMap<String, Option<usize>>> = BTreeMap::new();
+    let mut package = None;
+    for line in text.lines() {
+        if let Some(heading) = line.strip_prefix("## ") {
+            package = heading
+                .strip_prefix('`')
+                .and_then(|rest| rest.split('`').next())
+                .map(str::to_owned);
+            continue;
+        }
+        let (Some(package), Some(row)) = (&package, line.strip_prefix('|')) else {
+            continue;
+        };
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let (layer, cell) = match cells[0].parse::<usize>() {
+            Ok(layer) => (Some(layer), cells[1]),
+            Err(_) => (None, cells[0]),
+        };
+        let module = cell.strip_prefix('`').and_then(|c| c.strip_suffix('`'));
+        if let Some(module) = module.filter(|m| !m.contains(' ')) {
+            named
+                .entry(package.clone())
+                .or_default()
+                .insert(module.to_owned(), layer);
+        }
+    }
+    named
+}
+
 /// The library's module tree of a workspace member (its `main.rs` if it has no library).
 fn module_tree(dir: &Path) -> ModuleTree {
     let src = dir.join("src");
@@ -161,7 +203,7 @@ fn fail_with(problems: &[String], what: &str) {
 
 #[test]
 fn no_module_imports_in_a_cycle_or_up_a_layer() {
-    let members = members(&repo_root().join("crates"));
+    let members = workspace_members();
     assert!(
         members.len() >= 3,
         "expected the workspace crates under crates/"
@@ -176,9 +218,59 @@ fn no_module_imports_in_a_cycle_or_up_a_layer() {
     );
 }
 
+/// ARCHITECTURE.md matches the code: every module of every package is named, every module named
+/// exists, and a layer it gives is the module's layer in [`LAYERS`].
+#[test]
+fn architecture_md_names_every_module_and_its_layer() {
+    let text = std::fs::read_to_string(repo_root().join("ARCHITECTURE.md")).unwrap();
+    let named = architecture_modules(&text);
+    let mut problems = Vec::new();
+    for member in workspace_members() {
+        let tree = module_tree(&member.dir);
+        let empty = BTreeMap::new();
+        let documented = named.get(&member.name).unwrap_or(&empty);
+        for module in tree.all_modules() {
+            if !documented.contains_key(&module) {
+                problems.push(format!(
+                    "{}: module `{module}` is not in ARCHITECTURE.md",
+                    member.name
+                ));
+            }
+        }
+        let layers = LAYERS.iter().find(|(name, _)| *name == member.name);
+        for (module, layer) in documented {
+            if !tree.all_modules().contains(module) {
+                problems.push(format!(
+                    "{}: ARCHITECTURE.md names `{module}`, which is no module",
+                    member.name
+                ));
+            }
+            let top = module.split("::").next().unwrap_or(module);
+            let in_table = layers.and_then(|(_, layers)| {
+                layers
+                    .iter()
+                    .position(|layer| layer.contains(&top))
+                    .map(|k| k + 1)
+            });
+            if let (Some(layer), Some(in_table)) = (layer, in_table) {
+                if *layer != in_table {
+                    problems.push(format!(
+                        "{}: ARCHITECTURE.md puts `{module}` in layer {layer}, tests/module_graph.rs in {in_table}",
+                        member.name
+                    ));
+                }
+            }
+        }
+    }
+    fail_with(
+        &problems,
+        "difference(s) between ARCHITECTURE.md and the code",
+    );
+}
+
 #[test]
 fn each_crate_depends_only_on_the_workspace_crates_it_may() {
-    let members = members(&repo_root().join("crates"));
+    let members = workspace_members();
     let names: BTreeSet<String> = members.iter().map(|m| m.name.clone()).collect();
     let mut problems = Vec::new();
     for member in &members {
@@ -190,9 +282,13 @@ fn each_crate_depends_only_on_the_workspace_crates_it_may() {
         for (dependency, line) in workspace_dependencies(&manifest, &names) {
             if !allowed.contains(&dependency.as_str()) {
                 problems.push(format!(
-                    "{} depends on {dependency} (crates/{}/Cargo.toml:{line}); allowed: {allowed:?}",
+                    "{} depends on {dependency} ({}/Cargo.toml:{line}); allowed: {allowed:?}",
                     member.name,
-                    member.dir.file_name().unwrap().to_string_lossy()
+                    member
+                        .dir
+                        .strip_prefix(repo_root())
+                        .unwrap_or(&member.dir)
+                        .display()
                 ));
             }
         }
@@ -203,7 +299,6 @@ fn each_crate_depends_only_on_the_workspace_crates_it_may() {
 /// Hand-made module sets: the graph logic itself, independent of the real tree.
 mod graph_logic {
     use super::*;
-    use std::collections::BTreeMap;
 
     /// The tree of `files` (path below `src/` → text), root `lib.rs`.
     fn tree(files: &[(&str, &str)]) -> ModuleTree {

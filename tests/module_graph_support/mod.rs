@@ -144,6 +144,15 @@ impl ModuleTree {
         self.modules.entry(path.to_vec()).or_default();
     }
 
+    /// Every module below the root, written `a::b`.
+    pub fn all_modules(&self) -> BTreeSet<String> {
+        self.modules
+            .keys()
+            .filter(|path| !path.is_empty())
+            .map(|path| path.join("::"))
+            .collect()
+    }
+
     /// The modules one level below the root.
     pub fn top_level(&self) -> BTreeSet<String> {
         self.modules[&Vec::new()].children.clone()
