@@ -4,7 +4,7 @@ BENCHMARKS.md next to OpenSim 4.6 and the Rust ElbowModel.
 
 The tick is the same computation as nms-core's `ElbowModel::tick` with `Tendon::Rigid`
 (spec: shared/spec/arm26-model.md): geometry from the uniform cubic B-splines of
-config/arm26_geometry.toml (moment arm r = -dl_mt/dtheta), the Thelen/OpenSim curves
+crates/nms-core/data/arm26_geometry.toml (moment arm r = -dl_mt/dtheta), the Thelen/OpenSim curves
 (active and passive force-length, force-velocity with v_max scaled by 0.25 + 0.75 a and
 linear continuation past 0.95 Flen), constant fibre width, rigid tendon l_t = l_ts, fibre
 velocity by backward difference over the 1 ms tick. Vectorised over the six muscles, as one
@@ -123,7 +123,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--reference-dir", type=pathlib.Path,
                         default=REPO.parent / "shared" / "reference" / "opensim")
-    parser.add_argument("--geometry", type=pathlib.Path, default=REPO / "config" / "arm26_geometry.toml")
+    parser.add_argument("--geometry", type=pathlib.Path, default=REPO / "crates" / "nms-core" / "data" / "arm26_geometry.toml")
     parser.add_argument("--reps", type=int, default=7)
     args = parser.parse_args()
 
