@@ -15,8 +15,9 @@ pub struct ElbowTorqueModel {
 
 impl ElbowTorqueModel {
     /// The `[model]` preset of `config`, built by the same rule as every other command
-    /// (`config::design`); fails if it makes no valid model.
+    /// (`config::design`); fails if it makes no valid model or a value is out of its range.
     pub fn new(config: &Config) -> anyhow::Result<Self> {
+        design::check_ranges(config)?;
         let base = design::preset_model(&config.model)?;
         ElbowModel::new(&base).map_err(|e| anyhow::anyhow!("[model]: {e}"))?;
         Ok(Self { base })

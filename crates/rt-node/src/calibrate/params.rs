@@ -6,7 +6,7 @@
 
 use nms_core::{Muscle, MuscleParams, N_MUSCLES};
 
-use crate::config::{ActivationModelKind, Config, FreeGroup, LengthCoupling, PerMuscle};
+use crate::config::{ranges, ActivationModelKind, Config, FreeGroup, LengthCoupling, PerMuscle};
 
 use super::activation_path::DriveInput;
 use super::trial::Drive;
@@ -69,6 +69,23 @@ pub fn group_key(group: FreeGroup) -> &'static str {
         FreeGroup::Gamma => "gamma",
         FreeGroup::Mvc => "mvc",
     }
+}
+
+/// The range ([`ranges`]) of the config key a free parameter writes; `None` for the MVC gain,
+/// which writes `[mvc]` = MVC / gain.
+fn config_range(p: &FreeParam) -> Option<ranges::Range> {
+    Some(match (p.group, p.index) {
+        (FreeGroup::Strength, _) => ranges::STRENGTH_SCALE,
+        (FreeGroup::OptimalFiberLength, _) => ranges::OPTIMAL_FIBER_LENGTH_SCALE,
+        (FreeGroup::TendonSlackLength, _) => ranges::TENDON_SLACK_LENGTH_SCALE,
+        (FreeGroup::ShapeA, _) => ranges::SHAPE_A,
+        (FreeGroup::DelayMs, _) => ranges::DELAY_MS,
+        (FreeGroup::TauAct, _) => ranges::TAU_ACT_S,
+        (FreeGroup::TauDeact, _) => ranges::TAU_DEACT_S,
+        (FreeGroup::Gamma, 0) => ranges::GAMMA1,
+        (FreeGroup::Gamma, _) => ranges::GAMMA2,
+        (FreeGroup::Mvc, _) => return None,
+    })
 }
 
 /// Why the free parameters cannot be set up.
@@ -274,26 +291,33 @@ impl ParamSpace {
             why,
         };
         for p in &mut self.params {
-            // Limits beyond which the model itself is undefined or the parameter meaningless.
-            let (hard_lo, hard_hi) = match p.group {
-                FreeGroup::ShapeA => (-20.0, 0.0),
-                FreeGroup::DelayMs => (0.0, 500.0),
-                FreeGroup::Gamma => (-0.999, 0.999),
-                _ => (f64::MIN_POSITIVE, f64::INFINITY),
-            };
             if !p.lower.is_finite() || !p.upper.is_finite() || p.lower >= p.upper {
                 return Err(fail(
                     p,
                     "the lower bound must be finite and below the upper".into(),
                 ));
             }
-            if p.lower < hard_lo || p.upper > hard_hi {
-                return Err(fail(
-                    p,
-                    format!("the model needs values in [{hard_lo}, {hard_hi}]"),
-                ));
+            // The configuration's own range of the key it writes, so that what the fit writes
+            // is accepted by every command (an MVC gain needs only to be positive).
+            match config_range(p) {
+                Some(range) if !range.contains(p.lower) || !range.contains(p.upper) => {
+                    return Err(fail(
+                        p,
+                        format!("the configuration needs values in {range}"),
+                    ));
+                }
+                None if p.lower <= 0.0 => {
+                    return Err(fail(p, "the gain must be positive".into()));
+                }
+                _ => {}
             }
             if p.group == FreeGroup::OptimalFiberLength && coupled {
+                let range = ranges::TENDON_SLACK_LENGTH_SCALE;
+                if !range.contains(ts_bounds[0]) || !range.contains(ts_bounds[1]) {
+                    return Err(fail(p, format!(
+                        "with length_coupling = \"mtu\" the tendon slack length follows it, within calibration.bounds.tendon_slack_length = {ts_bounds:?}, but the configuration needs values in {range}"
+                    )));
+                }
                 // l_ts' = l_ts_g + cos φ0 · (l_opt_g − l_opt'), kept in ts_bounds · l_ts_preset.
                 for m in &p.muscles {
                     let pm = &self.preset_muscles[m.index()];

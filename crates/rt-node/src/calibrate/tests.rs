@@ -166,13 +166,22 @@ fn unreachable_bounds_are_refused_with_the_key() {
     );
 
     let mut c = config_with(&[FreeGroup::ShapeA], 0.0);
-    c.calibration.bounds.shape_a = [-3.0, -2.0];
+    c.calibration.bounds.shape_a = [-2.5, -2.0];
     let e = ParamSpace::new(&c, &preset, Drive::Activation)
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("bounds.A") && e.contains("generic value of A is -1"),
         "{e}"
+    );
+    // A bound outside the key's own range would let the fit write a value every command refuses.
+    c.calibration.bounds.shape_a = [-3.0, 0.0];
+    let e = ParamSpace::new(&c, &preset, Drive::Activation)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "calibration.bounds.A = [-3, 0] is unreachable: the configuration needs values in (-3, 0]"
     );
 
     // l_ts may move by 1 % only, so l_opt of BRA (l_opt/l_ts = 1.6) cannot leave ±0.6 %:
@@ -366,13 +375,20 @@ fn calibrate_and_the_pipeline_build_the_same_model_from_the_same_layers() {
         let evaluated = calibrate_model.with_muscles(&subject_muscles(&calibrate_model, &c));
         assert_eq!(run_model, evaluated, "layer {layer:?}");
     }
-    let paper_only =
-        Config::from_layers(&[(Path::new("p.toml"), "[model]\npreset = \"paper\"\n")]).unwrap();
-    let run_err = pipeline_settings(&paper_only).unwrap_err().to_string();
-    let calibrate_err = ElbowTorqueModel::new(&paper_only).unwrap_err().to_string();
-    assert_eq!(run_err, calibrate_err);
-    assert!(
-        run_err.contains("only the arm26 preset has a compliant tendon"),
-        "{run_err}"
-    );
+    for (refused, line) in [
+        (
+            "[model]\npreset = \"paper\"\n",
+            "only the arm26 preset has a compliant tendon",
+        ),
+        (
+            "[subject.optimal_fiber_length_scale]\nBRA = 100.0\n",
+            "[subject.optimal_fiber_length_scale] BRA = 100: must be within [0.5, 2]",
+        ),
+    ] {
+        let c = Config::from_layers(&[(Path::new("p.toml"), refused)]).unwrap();
+        let run_err = pipeline_settings(&c).unwrap_err().to_string();
+        let calibrate_err = ElbowTorqueModel::new(&c).unwrap_err().to_string();
+        assert_eq!(run_err, calibrate_err);
+        assert!(run_err.contains(line), "{run_err}");
+    }
 }

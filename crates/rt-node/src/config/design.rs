@@ -11,7 +11,7 @@
 
 use std::path::Path;
 
-use emg_filter::activation::{MAX_DELAY_TICKS, TICK_S};
+use emg_filter::activation::TICK_S;
 use emg_filter::{
     ActivationConfig, Band, ChainConfig, FilterSpec, FirstOrderParams, LloydBesierParams,
     MvcNormalizer,
@@ -20,6 +20,7 @@ use nms_core::{
     import_elbow_muscles, ModelConfig, Muscle, MuscleParams, Preset, Tendon, N_MUSCLES,
 };
 
+use super::ranges;
 use super::{
     ActivationModelKind, ActivationSection, Config, FilterSection, ModelSection, PresetName,
     Realtime, Services, Subject, TendonName,
@@ -93,14 +94,9 @@ pub fn activation_model(a: &ActivationSection) -> ActivationConfig {
     }
 }
 
-/// `[activation] delay_ms` as whole 1 ms ticks, within `0..=MAX_DELAY_TICKS`.
-pub fn delay_ticks(delay_ms: f64) -> anyhow::Result<usize> {
-    let ticks = (delay_ms / 1000.0 / TICK_S).round();
-    anyhow::ensure!(
-        (0.0..=MAX_DELAY_TICKS as f64).contains(&ticks),
-        "[activation] delay_ms = {delay_ms}: must be within 0..={MAX_DELAY_TICKS} ms"
-    );
-    Ok(ticks as usize)
+/// `[activation] delay_ms`, already within its range ([`check_ranges`]), as whole 1 ms ticks.
+pub fn delay_ticks(delay_ms: f64) -> usize {
+    (delay_ms / 1000.0 / TICK_S).round() as usize
 }
 
 /// A preset's model, unscaled. `tendon = None` means the preset's own tendon (compliant for
@@ -193,8 +189,43 @@ pub fn subject_model(config: &Config) -> anyhow::Result<ModelConfig> {
     Ok(model)
 }
 
+/// Every number of `[filter]`, `[mvc]`, `[activation]`, `[subject]` and `[limits]` against its
+/// range ([`ranges`]), the first one outside named with its range. The pipeline's settings and
+/// the calibration both start here, so `run`, `offline`, the benchmark and `calibrate` refuse
+/// the same layers.
+pub fn check_ranges(config: &Config) -> anyhow::Result<()> {
+    let f = &config.filter;
+    ranges::BANDPASS_ORDER.check(f.bandpass.order.into())?;
+    ranges::BANDPASS_LOW_HZ.check(f.bandpass.low_hz)?;
+    ranges::BANDPASS_HIGH_HZ.check(f.bandpass.high_hz)?;
+    ranges::ENVELOPE_ORDER.check(f.envelope.order.into())?;
+    ranges::ENVELOPE_CUTOFF_HZ.check(f.envelope.cutoff_hz)?;
+    ranges::NOTCH_MAINS_HZ.check(f.notch.mains_hz)?;
+    ranges::NOTCH_HARMONICS.check(f.notch.harmonics.into())?;
+    ranges::NOTCH_WIDTH_HZ.check(f.notch.width_hz)?;
+    ranges::MVC_V.check_each(&config.mvc.to_array())?;
+    let a = &config.activation;
+    ranges::SHAPE_A.check(a.shape_a)?;
+    ranges::TAU_ACT_S.check(a.tau_act_s)?;
+    ranges::TAU_DEACT_S.check(a.tau_deact_s)?;
+    ranges::GAMMA1.check(a.gamma1)?;
+    ranges::GAMMA2.check(a.gamma2)?;
+    ranges::DELAY_MS.check(a.delay_ms)?;
+    let s = &config.subject;
+    ranges::STRENGTH_SCALE.check_each(&s.strength_scale.to_array())?;
+    ranges::OPTIMAL_FIBER_LENGTH_SCALE.check_each(&s.optimal_fiber_length_scale.to_array())?;
+    ranges::TENDON_SLACK_LENGTH_SCALE.check_each(&s.tendon_slack_length_scale.to_array())?;
+    let l = &config.limits;
+    ranges::EMG_TIMEOUT_MS.check(l.emg_timeout_ms)?;
+    ranges::ANGLE_TIMEOUT_MS.check(l.angle_timeout_ms)?;
+    ranges::TORQUE_LIMIT_NM.check(l.torque_limit_nm)?;
+    ranges::WARMUP_MS.check(l.warmup_ms)?;
+    Ok(())
+}
+
 /// Everything the pipeline needs, each value checked against its range with the key at fault.
 pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
+    check_ranges(config)?;
     let chain = chain_config(&config.filter)?;
     let channels = config.channels.to_array();
     let mut muscle_channel = [0; N_MUSCLES];
@@ -210,8 +241,8 @@ pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
     let mvc_values = config.mvc.to_array();
     let mut mvc = [None; N_MUSCLES];
     for m in 0..N_MUSCLES {
-        // 0 (or less) marks a muscle whose MVC was never measured.
-        if mvc_values[m] > 0.0 {
+        // 0 marks a muscle whose MVC was never measured.
+        if mvc_values[m] != 0.0 {
             mvc[m] = Some(
                 MvcNormalizer::new(mvc_values[m])
                     .map_err(|e| anyhow::anyhow!("[mvc] {}: {e}", Muscle::ALL[m].name()))?,
@@ -220,16 +251,11 @@ pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
     }
     let model = subject_model(config)?;
     let limits = &config.limits;
-    anyhow::ensure!(
-        limits.torque_limit_nm > 0.0,
-        "[limits] torque_limit_nm = {}: must be positive",
-        limits.torque_limit_nm
-    );
     let ns = |ms: f64| (ms * NS_PER_MS).round() as u64;
     Ok(PipelineSettings {
         chain,
         activation: activation_model(&config.activation),
-        delay_ticks: delay_ticks(config.activation.delay_ms)?,
+        delay_ticks: delay_ticks(config.activation.delay_ms),
         model,
         muscle_channel,
         mvc,
@@ -330,11 +356,86 @@ mod tests {
     }
 
     #[test]
-    fn the_delay_is_whole_ticks_within_the_line() {
-        assert_eq!(delay_ticks(0.0).unwrap(), 0);
-        assert_eq!(delay_ticks(12.4).unwrap(), 12);
-        assert!(delay_ticks(-5.0).is_err());
-        assert!(delay_ticks(MAX_DELAY_TICKS as f64 + 1.0).is_err());
+    fn the_delay_is_whole_ticks() {
+        assert_eq!(delay_ticks(0.0), 0);
+        assert_eq!(delay_ticks(12.4), 12);
+        assert_eq!(delay_ticks(100.0), 100);
+    }
+
+    /// Issue 15 #7 and #19: each layer puts one number just outside its range (or makes it
+    /// NaN, infinite or absurd); the line names the key, the value and the range.
+    #[test]
+    fn every_number_outside_its_range_is_refused_with_the_key_and_the_range() {
+        let cases = [
+            ("[filter.bandpass]\norder = 0", "[filter] bandpass.order = 0: must be within [1, 8]"),
+            ("[filter.bandpass]\nlow_hz = nan", "[filter] bandpass.low_hz = NaN: must be within (0, 5000) Hz"),
+            ("[filter.bandpass]\nhigh_hz = -450.0", "[filter] bandpass.high_hz = -450: must be within (0, 5000) Hz"),
+            ("[filter.envelope]\norder = 9", "[filter] envelope.order = 9: must be within [1, 8]"),
+            ("[filter.envelope]\ncutoff_hz = 1e300", "[filter] envelope.cutoff_hz = 1e300: must be within (0, 5000) Hz"),
+            ("[filter.notch]\nmains_hz = 0.0", "[filter] notch.mains_hz = 0: must be within (0, 5000) Hz"),
+            ("[filter.notch]\nharmonics = 0", "[filter] notch.harmonics = 0: must be within [1, 8]"),
+            ("[filter.notch]\nwidth_hz = -4.0", "[filter] notch.width_hz = -4: must be within (0, 100] Hz"),
+            ("[mvc]\nBRA = -0.001", "[mvc] BRA = -0.001: must be within (0, 10] V, or 0 (never measured: NOT_NORMALIZED)"),
+            ("[mvc]\nTRIlong = nan", "[mvc] TRIlong = NaN: must be within (0, 10] V, or 0 (never measured: NOT_NORMALIZED)"),
+            ("[activation]\nA = -3.0", "[activation] A = -3: must be within (-3, 0]"),
+            ("[activation]\nA = 0.5", "[activation] A = 0.5: must be within (-3, 0]"),
+            ("[activation]\ntau_act_s = 0.0", "[activation] tau_act_s = 0: must be within [0.001, 1] s"),
+            ("[activation]\ntau_deact_s = nan", "[activation] tau_deact_s = NaN: must be within [0.001, 1] s"),
+            ("[activation]\ngamma1 = 1.0", "[activation] gamma1 = 1: must be within (-1, 1)"),
+            ("[activation]\ngamma2 = -1.0", "[activation] gamma2 = -1: must be within (-1, 1)"),
+            ("[activation]\ndelay_ms = -5.0", "[activation] delay_ms = -5: must be within [0, 100] ms"),
+            ("[activation]\ndelay_ms = 100.4", "[activation] delay_ms = 100.4: must be within [0, 100] ms"),
+            ("[subject.strength_scale]\nBRA = 1e300", "[subject.strength_scale] BRA = 1e300: must be within [0.1, 10]"),
+            ("[subject.optimal_fiber_length_scale]\nTRIlong = 100.0", "[subject.optimal_fiber_length_scale] TRIlong = 100: must be within [0.5, 2]"),
+            ("[subject.tendon_slack_length_scale]\nTRIlat = 0.0", "[subject.tendon_slack_length_scale] TRIlat = 0: must be within [0.5, 2]"),
+            ("[limits]\nemg_timeout_ms = 1e30", "[limits] emg_timeout_ms = 1e30: must be within [1, 1000] ms"),
+            ("[limits]\nemg_timeout_ms = 0.0", "[limits] emg_timeout_ms = 0: must be within [1, 1000] ms"),
+            ("[limits]\nemg_timeout_ms = nan", "[limits] emg_timeout_ms = NaN: must be within [1, 1000] ms"),
+            ("[limits]\nangle_timeout_ms = inf", "[limits] angle_timeout_ms = inf: must be within [1, 1000] ms"),
+            ("[limits]\nangle_timeout_ms = -20.0", "[limits] angle_timeout_ms = -20: must be within [1, 1000] ms"),
+            ("[limits]\ntorque_limit_nm = 0.0", "[limits] torque_limit_nm = 0: must be within (0, 300] N·m"),
+            ("[limits]\nwarmup_ms = -200.0", "[limits] warmup_ms = -200: must be within [0, 10000] ms"),
+        ];
+        for (layer, expected) in cases {
+            let config = layered(layer).unwrap();
+            let err = pipeline_settings(&config).unwrap_err().to_string();
+            assert_eq!(err, expected, "layer {layer:?}");
+        }
+        let refused: std::collections::HashSet<&str> = cases
+            .iter()
+            .map(|(_, e)| e.split(" = ").next().unwrap())
+            .collect();
+        for range in ranges::ALL {
+            assert!(
+                refused.iter().any(|key| key.starts_with(range.key)),
+                "no case for {}",
+                range.key
+            );
+        }
+    }
+
+    /// The ends that belong to a range, and the `[mvc]` 0 that marks "never measured", pass.
+    #[test]
+    fn the_ends_of_each_range_and_an_unmeasured_mvc_pass() {
+        let layer = "[filter]\nbandpass = { order = 8, low_hz = 0.5, high_hz = 4999.0 }\n\
+                     envelope = { order = 1, cutoff_hz = 6.0 }\n\
+                     notch = { enabled = true, mains_hz = 60.0, harmonics = 8, width_hz = 100.0 }\n\
+                     [mvc]\nBRA = 0.0\nTRIlong = 10.0\n\
+                     [activation]\nA = 0.0\ntau_act_s = 0.001\ntau_deact_s = 1.0\n\
+                     gamma1 = -0.999\ngamma2 = 0.999\ndelay_ms = 100.0\n\
+                     [subject.strength_scale]\nBRA = 10.0\nTRIlong = 0.1\n\
+                     [subject.optimal_fiber_length_scale]\nBRA = 2.0\n\
+                     [subject.tendon_slack_length_scale]\nBRA = 0.5\n\
+                     [limits]\nemg_timeout_ms = 1000.0\nangle_timeout_ms = 1.0\n\
+                     torque_limit_nm = 300.0\nwarmup_ms = 0.0\n";
+        let config = layered(layer).unwrap();
+        check_ranges(&config).unwrap();
+        let settings =
+            pipeline_settings(&layered("[mvc]\nBRA = 0.0\n[limits]\nwarmup_ms = 0.0\n").unwrap())
+                .unwrap();
+        assert_eq!(settings.mvc[5], None);
+        assert_eq!(settings.limits.warmup_ns, 0);
+        assert_eq!(settings.delay_ticks, 0);
     }
 
     #[test]

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 pub mod design;
+pub mod ranges;
 
 /// The text of `config/default.toml`, which is the built-in default configuration.
 pub const DEFAULT_TOML: &str = include_str!("../../../../config/default.toml");
