@@ -3,7 +3,8 @@
 //! `[subject]` → nms-core's model, `[channels]`/`[mvc]`/`[limits]` → the pipeline's settings,
 //! `[services]`/`[realtime]` → the 1 kHz loop's. The pipeline, `calibrate`, `simulate`,
 //! `validate` and the benchmark all go through it, so every way of running builds the same
-//! filters and the same model from the same layers.
+//! filters and the same model from the same layers, and refuses the same values out of their
+//! ranges ([`check_ranges`], the table in [`ranges`](super::ranges)).
 //!
 //! The rule for `[model] tendon`: only `arm26` has a compliant tendon. `paper` and `double`
 //! have the paper's rigid one, and asking them for a compliant tendon is an error everywhere

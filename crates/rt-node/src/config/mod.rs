@@ -2,7 +2,8 @@
 //! every `--config` file in order. Parsing is strict (`deny_unknown_fields`), and an error names
 //! the file that introduced the bad key.
 //!
-//! These are the TOML types only; [`design`] turns them into the libraries' settings.
+//! These are the TOML types only; [`design`] turns them into the libraries' settings, each
+//! number checked against its range in [`ranges`].
 
 use std::path::{Path, PathBuf};
 
