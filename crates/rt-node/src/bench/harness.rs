@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::process::{resident_kib, RoleProcess};
 use super::report::{ProcessReport, Quantiles};
 use crate::cli::bench_roles::NodeKind;
+use crate::rt::clock::{deadline_ns, monotonic_now_ns};
 
 /// One configuration measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,7 +81,8 @@ pub struct Leftovers {
 /// Settings of a run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// Seconds per scenario (the ping phases take half of it each).
+    /// Seconds per scenario (the ping phases take half of it each), within
+    /// `cli::flag_range::BENCH_SECONDS`.
     pub seconds: f64,
     /// Also run every scenario with the CPU hog.
     pub load: bool,
@@ -103,11 +105,6 @@ pub fn run_all(
     options: &RunOptions,
     mut progress: impl FnMut(&str),
 ) -> anyhow::Result<(Vec<ScenarioResult>, Leftovers)> {
-    anyhow::ensure!(
-        options.seconds.is_finite() && options.seconds >= 1.0,
-        "--seconds {}: must be at least 1",
-        options.seconds
-    );
     let before = ipc_files();
     let prefix = run_prefix();
     let work_dir = std::env::temp_dir().join(format!("rt-node-bench-{}", std::process::id()));
@@ -253,8 +250,8 @@ fn run_scenario(
     let mut node = RoleProcess::spawn("node", &node_args)?;
     let mut rss =
         Histogram::<u64>::new_with_bounds(1, 1 << 40, 3).expect("static bounds are valid");
-    let end = Instant::now() + Duration::from_secs_f64(options.seconds);
-    while Instant::now() < end {
+    let end_ns = deadline_ns(monotonic_now_ns(), options.seconds);
+    while monotonic_now_ns() < end_ns {
         node.ensure_running()?;
         if let Some(kib) = resident_kib(node.pid()) {
             rss.saturating_record(kib);

@@ -8,6 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::{PresetName, TendonName};
 
 pub mod bench_roles;
+pub mod flag_range;
 
 /// Real-time sEMG-to-elbow-torque service.
 #[derive(Debug, Parser)]
@@ -54,8 +55,13 @@ pub struct ConfigArgs {
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// How long to run, in seconds.
-    #[arg(long, default_value_t = 5.0)]
+    /// How long to run, in seconds: (0, 3600].
+    #[arg(
+        long,
+        default_value_t = 5.0,
+        value_parser = flag_range::DEMO_OR_SYNTH_SECONDS.parser(),
+        allow_negative_numbers = true
+    )]
     pub seconds: f64,
 }
 
@@ -70,8 +76,14 @@ pub struct ReplayArgs {
     /// Recording: C3D, OpenSim .sto/.mot, CSV, or the native format.
     #[arg(long)]
     pub input: PathBuf,
-    /// Playback speed factor (1 = real time).
-    #[arg(long, default_value_t = 1.0, conflicts_with = "fast")]
+    /// Playback speed factor (1 = real time): [0.001, 1000].
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        conflicts_with = "fast",
+        value_parser = flag_range::REPLAY_SPEED.parser(),
+        allow_negative_numbers = true
+    )]
     pub speed: f64,
     /// As fast as possible.
     #[arg(long)]
@@ -87,8 +99,12 @@ pub struct ReplayArgs {
 pub struct RecordArgs {
     #[arg(long)]
     pub output: PathBuf,
-    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long)]
+    /// Stop after this many seconds, (0, 604800] (default: until SIGINT/SIGTERM).
+    #[arg(
+        long,
+        value_parser = flag_range::RECORD_SECONDS.parser(),
+        allow_negative_numbers = true
+    )]
     pub seconds: Option<f64>,
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -155,7 +171,13 @@ pub struct CalibrateArgs {
 pub struct SynthArgs {
     #[arg(long)]
     pub output: PathBuf,
-    #[arg(long, default_value_t = 4.0)]
+    /// Length of the recording in seconds: (0, 3600].
+    #[arg(
+        long,
+        default_value_t = 4.0,
+        value_parser = flag_range::DEMO_OR_SYNTH_SECONDS.parser(),
+        allow_negative_numbers = true
+    )]
     pub seconds: f64,
     #[arg(long, default_value_t = 2000.0)]
     pub rate_hz: f64,
@@ -165,8 +187,14 @@ pub struct SynthArgs {
 
 #[derive(Debug, Args)]
 pub struct BenchLatencyArgs {
-    /// Seconds per scenario (main row and each scaling row; the IPC ping adds the same again).
-    #[arg(long, default_value_t = 10.0)]
+    /// Seconds per scenario (main row and each scaling row; the IPC ping adds the same again):
+    /// [1, 86400].
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        value_parser = flag_range::BENCH_SECONDS.parser(),
+        allow_negative_numbers = true
+    )]
     pub seconds: f64,
     /// Run every scenario a second time with a CPU hog on the other core.
     #[arg(long)]

@@ -14,18 +14,13 @@ use crate::child::{OwnedChild, TERMINATE_GRACE};
 use crate::cli::DemoArgs;
 use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
 use crate::messages::{status, status_names, TorqueSample};
-use crate::rt::clock::monotonic_now_ns;
+use crate::rt::clock::{deadline_ns, monotonic_now_ns};
 use crate::shutdown;
 
 /// The recording the demo replays, built into the binary.
 const BUNDLED_RECORDING: &str = include_str!("../../data/demo_flexion.csv");
 
 pub fn run(args: DemoArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        args.seconds > 0.0 && args.seconds <= 3600.0,
-        "--seconds {}: must be within (0, 3600]",
-        args.seconds
-    );
     let dir = std::env::temp_dir().join(format!("rt-node-demo-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     let result = run_in(&dir, args.seconds);
@@ -70,7 +65,7 @@ fn run_in(dir: &Path, seconds: f64) -> anyhow::Result<()> {
     println!("  time | samples/s | valid % | latency p50 us | torque N·m (min..max) | status");
 
     let start_ns = monotonic_now_ns();
-    let end_ns = start_ns + (seconds * 1e9) as u64;
+    let end_ns = deadline_ns(start_ns, seconds);
     let mut second = Second::default();
     let mut total = Summary::default();
     let mut next_print_ns = start_ns + 1_000_000_000;

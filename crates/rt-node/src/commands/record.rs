@@ -9,7 +9,7 @@ use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
 use crate::messages::{EmgFrame, JointState, TorqueSample};
 use crate::recording::native::NativeRecorder;
 use crate::recording::RecordingError;
-use crate::rt::clock::monotonic_now_ns;
+use crate::rt::clock::{deadline_ns, monotonic_now_ns};
 use crate::shutdown;
 
 /// How often the subscribers are drained; far inside every queue's depth at 1 kHz.
@@ -17,9 +17,6 @@ const POLL: Duration = Duration::from_micros(500);
 
 pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config.config)?;
-    if let Some(s) = args.seconds {
-        anyhow::ensure!(s > 0.0 && s.is_finite(), "--seconds {s}: must be positive");
-    }
     let (node, _) = create_node("rt-node-record")?;
     let emg =
         InputSubscriber::<EmgFrame>::create(&node, &config.services.emg, &ServiceSettings::EMG)?;
@@ -34,7 +31,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         &ServiceSettings::TORQUE,
     )?;
     shutdown::install()?;
-    let end_ns = args.seconds.map(|s| monotonic_now_ns() + (s * 1e9) as u64);
+    let end_ns = args.seconds.map(|s| deadline_ns(monotonic_now_ns(), s));
 
     let mut file = NativeRecorder::new(&args.output);
     let mut counts = [0u64; 3];

@@ -12,22 +12,17 @@ use crate::config::Config;
 use crate::ipc::{create_node, PublisherRole, SourcePublishers};
 use crate::messages::EmgFrame;
 use crate::recording::Recording;
-use crate::rt::clock::{monotonic_now_ns, sleep_until_ns};
+use crate::rt::clock::{deadline_ns, monotonic_now_ns, sleep_until_ns};
 use crate::shutdown;
 use crate::tick_blocks::TickBlocks;
 
-const NS_PER_MS: f64 = 1e6;
+const NS_PER_MS: u64 = 1_000_000;
 
-/// `--fast` publishes this many ticks of recording per millisecond: as fast as the node's input
+/// `--fast` is this speed: 8 ticks of recording per millisecond, as fast as the node's input
 /// queue (64 frames) takes them without losing one.
-const FAST_TICKS_PER_MS: u64 = 8;
+const FAST_SPEED: f64 = 8.0;
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        args.fast || (args.speed > 0.0 && args.speed.is_finite()),
-        "--speed {}: must be a positive number",
-        args.speed
-    );
     let config = Config::load(&args.config.config)?;
     let rec = Recording::load_with_markers(&args.input, &config.markers)?;
     for warning in &rec.warnings {
@@ -52,11 +47,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     shutdown::install()?;
 
     // Wall time of tick k of the whole replay (all loops): start + k ms / speed.
-    let period_ns = if args.fast {
-        NS_PER_MS / FAST_TICKS_PER_MS as f64
-    } else {
-        NS_PER_MS / args.speed
-    };
+    let speed = if args.fast { FAST_SPEED } else { args.speed };
     let start_ns = monotonic_now_ns() + 2_000_000;
     let mut stamp_base_ns = start_ns;
     let mut ticks: u64 = 0;
@@ -68,7 +59,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             if shutdown::requested() {
                 break 'replay;
             }
-            sleep_until_ns(start_ns + (ticks as f64 * period_ns) as u64);
+            sleep_until_ns(deadline_ns(start_ns, ticks as f64 * 1e-3 / speed));
             if let Some(state) = &block.joint {
                 joint
                     .publish(state)
@@ -90,7 +81,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             break;
         }
         // The next pass continues the timeline, so the node sees one unbroken stream.
-        stamp_base_ns += n_ticks * NS_PER_MS as u64;
+        stamp_base_ns += n_ticks * NS_PER_MS;
     }
     println!(
         "replayed {}: {ticks} ticks, {frames} EMG frames, {:.3} s of recording",

@@ -11,11 +11,6 @@ pub fn run(args: SynthArgs) -> anyhow::Result<()> {
         "--rate-hz {}: must be within 1000..=10000 Hz (the band-pass reaches 450 Hz)",
         args.rate_hz
     );
-    anyhow::ensure!(
-        args.seconds > 0.0 && args.seconds <= 3600.0,
-        "--seconds {}: must be within (0, 3600]",
-        args.seconds
-    );
     let spec = SynthSpec {
         sample_rate_hz: args.rate_hz,
         seconds: args.seconds,

@@ -44,9 +44,26 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     }
 }
 
+/// `start_ns` plus a span of `seconds`: the one conversion of seconds into a deadline. It
+/// saturates at `u64::MAX` (585 years on) rather than wrapping into the past; NaN or a negative
+/// span gives `start_ns`. The flags' ranges (`cli::flag_range`) keep real spans far from both.
+pub fn deadline_ns(start_ns: u64, seconds: f64) -> u64 {
+    // `as` saturates (NaN to 0), and so does the sum: no input overflows.
+    start_ns.saturating_add((seconds * 1e9) as u64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_deadline_never_wraps_into_the_past() {
+        assert_eq!(deadline_ns(1_000, 1.5), 1_500_001_000);
+        assert_eq!(deadline_ns(1_000, 1e300), u64::MAX);
+        assert_eq!(deadline_ns(u64::MAX - 1, 1.0), u64::MAX);
+        assert_eq!(deadline_ns(1_000, f64::NAN), 1_000);
+        assert_eq!(deadline_ns(1_000, -1.0), 1_000);
+    }
 
     #[test]
     fn sleeping_until_a_deadline_never_returns_before_it() {
