@@ -1,15 +1,15 @@
-//! Issue 15, defects 11 and 15: every duration and speed flag has a documented range that is
-//! checked at start-up (one line naming the flag and its range, exit 2), and a value inside it
-//! never overflows a deadline.
+//! Issue 15, defects 11, 15 and 16: every duration and speed flag has a documented range that
+//! is checked at start-up (one line naming the flag and its range, exit 2), a value inside it
+//! never overflows a deadline, and `replay` at its slowest speed still ends on SIGTERM at once.
 
 mod support;
 
 use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use rt_node::child::OwnedChild;
-use support::TestEnv;
+use support::{emg_tap, test_node, TestEnv};
 
 /// Longest any refusal may take: it happens before the command does anything.
 const REFUSAL_TIMEOUT: Duration = Duration::from_secs(30);
@@ -133,4 +133,44 @@ fn record_for_the_longest_allowed_time_keeps_recording_until_sigterm() {
     record.signal(libc::SIGTERM);
     let status = record.wait(Duration::from_secs(10));
     assert!(status.success(), "{status}: {}", record.stderr_text());
+}
+
+/// Issue 15, defect 16. At the slowest speed allowed (0.001) a tick is due every second, so a
+/// replay that sleeps through SIGTERM ends about a second after it. The design target is
+/// 100 ms (the sleep wakes every 20 ms to look at the flag); the test allows 500 ms because
+/// this shared machine stalls for tens of ms at times, which still tells a replay that looks
+/// at the flag from one that waits for its next tick.
+#[test]
+fn replay_at_the_slowest_speed_ends_on_sigterm_without_waiting_for_its_next_tick() {
+    const BOUND: Duration = Duration::from_millis(500);
+    support::watchdog(300);
+    let _serial = support::serial();
+    let mut env = TestEnv::new("replay_sigterm");
+    let input = env.synth("small.csv", 0.2);
+    let node = test_node("replay_sigterm");
+    let mut emg = emg_tap(&node, &env);
+    let mut replay = env.spawn(
+        "replay",
+        &[
+            "replay",
+            "--input",
+            input.to_str().unwrap(),
+            "--speed",
+            "0.001",
+        ],
+    );
+    // The first tick is published 2 ms after the start; the next is due a second later.
+    assert!(
+        emg.poll_until(Duration::from_secs(15), |frames| !frames.is_empty()),
+        "the replay published nothing: {}",
+        replay.stderr_text()
+    );
+    std::thread::sleep(Duration::from_millis(50));
+    let sent = Instant::now();
+    replay.signal(libc::SIGTERM);
+    let status = replay.wait(Duration::from_secs(10));
+    let took = sent.elapsed();
+    println!("replay --speed 0.001 ended {took:?} after SIGTERM");
+    assert!(status.success(), "{status}: {}", replay.stderr_text());
+    assert!(took < BOUND, "replay took {took:?} to end after SIGTERM");
 }

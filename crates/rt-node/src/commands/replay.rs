@@ -12,7 +12,7 @@ use crate::config::Config;
 use crate::ipc::{create_node, PublisherRole, SourcePublishers};
 use crate::messages::EmgFrame;
 use crate::recording::Recording;
-use crate::rt::clock::{deadline_ns, monotonic_now_ns, sleep_until_ns};
+use crate::rt::clock::{deadline_ns, monotonic_now_ns, sleep_until_ns_unless};
 use crate::shutdown;
 use crate::tick_blocks::TickBlocks;
 
@@ -56,10 +56,10 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         let blocks = TickBlocks::new(&rec, stamp_base_ns)?;
         let n_ticks = blocks.tick_count();
         for block in blocks {
-            if shutdown::requested() {
+            let due_ns = deadline_ns(start_ns, ticks as f64 * 1e-3 / speed);
+            if !sleep_until_ns_unless(due_ns, shutdown::requested) {
                 break 'replay;
             }
-            sleep_until_ns(deadline_ns(start_ns, ticks as f64 * 1e-3 / speed));
             if let Some(state) = &block.joint {
                 joint
                     .publish(state)

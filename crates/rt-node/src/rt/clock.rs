@@ -52,6 +52,26 @@ pub fn deadline_ns(start_ns: u64, seconds: f64) -> u64 {
     start_ns.saturating_add((seconds * 1e9) as u64)
 }
 
+/// Longest sleep of [`sleep_until_ns_unless`] between two looks at its stop condition.
+const STOP_LOOK_PERIOD_NS: u64 = 20_000_000;
+
+/// Sleeps until `deadline_ns` as [`sleep_until_ns`] does, but looks at `stop` every 20 ms and
+/// returns `false` as soon as it holds (`true` once the deadline is reached). A slow replay
+/// waits up to a second for its next tick; a SIGTERM in that wait must end it at once, and a
+/// signal's EINTR alone cannot promise that (it may land just before the sleep starts).
+pub fn sleep_until_ns_unless(deadline_ns: u64, stop: impl Fn() -> bool) -> bool {
+    loop {
+        if stop() {
+            return false;
+        }
+        let now = monotonic_now_ns();
+        if now >= deadline_ns {
+            return true;
+        }
+        sleep_until_ns(deadline_ns.min(now.saturating_add(STOP_LOOK_PERIOD_NS)));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,6 +83,17 @@ mod tests {
         assert_eq!(deadline_ns(u64::MAX - 1, 1.0), u64::MAX);
         assert_eq!(deadline_ns(1_000, f64::NAN), 1_000);
         assert_eq!(deadline_ns(1_000, -1.0), 1_000);
+    }
+
+    #[test]
+    fn a_stop_ends_the_sleep_before_its_deadline() {
+        let start = monotonic_now_ns();
+        let stop_at = start + 30_000_000;
+        let reached =
+            sleep_until_ns_unless(deadline_ns(start, 10.0), || monotonic_now_ns() >= stop_at);
+        let slept = monotonic_now_ns() - start;
+        assert!(!reached && slept < 1_000_000_000, "slept {slept} ns");
+        assert!(sleep_until_ns_unless(start, || false));
     }
 
     #[test]
