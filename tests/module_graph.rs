@@ -74,9 +74,9 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
     (
         "rt-node",
         &[
-            // Process plumbing that knows nothing of the domain. (The wire contract,
+            // Process and file plumbing that knows nothing of the domain. (The wire contract,
             // `messages`, is the crate elbow-msgs, below all of these.)
-            &["shutdown", "child"],
+            &["shutdown", "child", "input_file"],
             // iceoryx2 services and ports.
             &["ipc"],
             // The 1 kHz loop: runs a `TickHandler`, publishes through `ipc`.

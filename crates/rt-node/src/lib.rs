@@ -17,6 +17,8 @@ pub mod calibrate;
 pub mod columns;
 /// The layered configuration and its one translation to the libraries' settings.
 pub mod config;
+/// Input files guarded: bounded, never overwritten by the output.
+pub mod input_file;
 /// iceoryx2 nodes, services and ports with the node's settings: what a source or a recorder
 /// needs to talk to the node.
 pub mod ipc;

@@ -2,6 +2,7 @@
 //! before/after table and write the config layer.
 
 use std::io::Write as _;
+use std::path::PathBuf;
 
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -9,8 +10,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::calibrate::{self, elbow::ElbowTorqueModel, evaluate::TorqueModel as _, report};
 use crate::cli::CalibrateArgs;
 use crate::config::Config;
+use crate::input_file::refuse_overwrite;
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
+    let inputs = args.config.config.iter().chain(&args.input);
+    refuse_overwrite(&args.output, inputs.map(PathBuf::as_path))?;
     let config = Config::load(&args.config.config)?;
     let mut model = ElbowTorqueModel::new(&config)?;
     let trials = calibrate::load_trials(&args.input, &config, model.dt_s())?;

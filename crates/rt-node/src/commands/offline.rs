@@ -1,12 +1,14 @@
 //! `rt-node offline`: the pipeline of `run`, fed from a file tick by tick, without IPC.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use anyhow::Context;
 use nms_core::{Muscle, N_MUSCLES};
 
 use crate::cli::OfflineArgs;
 use crate::config::{design, Config};
+use crate::input_file::refuse_overwrite;
 use crate::messages::TorqueSample;
 use crate::pipeline::{Pipeline, TickOutput};
 use crate::recording::Recording;
@@ -16,6 +18,8 @@ use crate::tick_blocks::TickBlocks;
 const BASE_NS: u64 = 1_000_000_000;
 
 pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
+    let inputs = args.config.config.iter().chain([&args.input]);
+    refuse_overwrite(&args.output, inputs.map(PathBuf::as_path))?;
     let config = Config::load(&args.config.config)?;
     let rec = Recording::load_with_markers(&args.input, &config.markers)?;
     for warning in &rec.warnings {

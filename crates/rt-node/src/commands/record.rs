@@ -1,10 +1,12 @@
 //! `rt-node record`: the three services into one native file ([`NativeRecorder`]), until
 //! `--seconds` have passed or SIGINT/SIGTERM.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use crate::cli::RecordArgs;
 use crate::config::Config;
+use crate::input_file::refuse_overwrite;
 use crate::ipc::{create_node, InputSubscriber, ServiceSettings};
 use crate::messages::{EmgFrame, JointState, TorqueSample};
 use crate::recording::native::NativeRecorder;
@@ -16,6 +18,10 @@ use crate::shutdown;
 const POLL: Duration = Duration::from_micros(500);
 
 pub fn run(args: RecordArgs) -> anyhow::Result<()> {
+    refuse_overwrite(
+        &args.output,
+        args.config.config.iter().map(PathBuf::as_path),
+    )?;
     let config = Config::load(&args.config.config)?;
     if let Some(s) = args.seconds {
         anyhow::ensure!(s > 0.0 && s.is_finite(), "--seconds {s}: must be positive");

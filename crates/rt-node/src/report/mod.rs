@@ -17,4 +17,4 @@ pub use plot::{
     plot_muscle_torques, plot_net_moment, plot_time_panels, AxisPanel, Panel, PlotError, Series,
 };
 pub use reference::OpenSimReference;
-pub use validation::PaperValidation;
+pub use validation::{muscles_plot_path, PaperValidation};

@@ -130,7 +130,7 @@ fn force(outputs: &[ModelOutput], muscle: usize) -> Vec<f64> {
 }
 
 /// Figure 12 goes beside Figure 11: `fig.svg` → `fig_muscles.svg`.
-fn muscles_plot_path(path: &Path) -> PathBuf {
+pub fn muscles_plot_path(path: &Path) -> PathBuf {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
