@@ -4,9 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::input_file::{self, InputFileError};
+
 /// Why the wanted columns could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ColumnsError {
+    #[error(transparent)]
+    Input(#[from] InputFileError),
     #[error("{path}: cannot read: {message}")]
     Read { path: PathBuf, message: String },
     #[error("{path}: missing column `{column}`")]
@@ -43,15 +47,13 @@ impl Columns {
     /// number (`NaN` and `inf` parse; callers that need finite values check them with
     /// [`Columns::require_finite`]).
     pub fn read(path: &Path, wanted: &[&str]) -> Result<Self, ColumnsError> {
-        let read_err = |e: &dyn std::fmt::Display| ColumnsError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| read_err(&e))?;
-        let header = reader.headers().map_err(|e| read_err(&e))?.clone();
+        Self::parse(&input_file::read(path)?, path, wanted)
+    }
+
+    /// [`Columns::read`] of a file already in memory; `path` names it in messages.
+    pub fn parse(bytes: &[u8], path: &Path, wanted: &[&str]) -> Result<Self, ColumnsError> {
+        let mut reader = csv_reader(bytes);
+        let header = header_record(&mut reader, path)?;
         let index: Vec<usize> = wanted
             .iter()
             .map(|name| {
@@ -123,6 +125,28 @@ impl Columns {
             }),
         }
     }
+}
+
+/// The header's names of a CSV file in memory; `path` names it in messages.
+pub fn header_names(bytes: &[u8], path: &Path) -> Result<Vec<String>, ColumnsError> {
+    let header = header_record(&mut csv_reader(bytes), path)?;
+    Ok(header.iter().map(str::to_string).collect())
+}
+
+fn csv_reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(bytes)
+}
+
+fn header_record(
+    reader: &mut csv::Reader<&[u8]>,
+    path: &Path,
+) -> Result<csv::StringRecord, ColumnsError> {
+    reader.headers().cloned().map_err(|e| ColumnsError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]

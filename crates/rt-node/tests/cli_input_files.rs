@@ -192,3 +192,60 @@ fn validate_refuses_to_plot_over_its_reference() {
     assert!(!plot.exists());
     assert_eq!(std::fs::read(&reference).unwrap(), before);
 }
+
+/// Defect 12: an 8 GB sparse file and `/dev/zero`, as every input of every command that reads
+/// one whole, are refused with the limit (before, `simulate`, `validate` and `calibrate` died of
+/// an allocation failure, rc 134).
+#[test]
+fn inputs_past_the_size_limit_are_refused_naming_file_and_limit() {
+    let dir = TempDir::new("too-large");
+    let sparse = dir.0.join("sparse.csv");
+    std::fs::File::create(&sparse)
+        .unwrap()
+        .set_len(8 << 30)
+        .unwrap();
+    let good = dir.file("in.csv", &model_input());
+    let out = dir.0.join("out.csv");
+    let toml = dir.0.join("out.toml");
+    for big in [s(&sparse), "/dev/zero"] {
+        let runs: [&[&str]; 6] = [
+            &["offline", "--input", big, "--output", s(&out)],
+            &[
+                "offline",
+                "--input",
+                s(&good),
+                "--config",
+                big,
+                "--output",
+                s(&out),
+            ],
+            &[
+                "simulate",
+                "--model",
+                "paper",
+                "--input",
+                big,
+                "--output",
+                s(&out),
+            ],
+            &[
+                "simulate",
+                "--model",
+                "arm26",
+                "--osim",
+                big,
+                "--input",
+                s(&good),
+                "--output",
+                s(&out),
+            ],
+            &["validate", "--reference", big],
+            &["calibrate", "--input", big, "--output", s(&toml)],
+        ];
+        for args in runs {
+            let run = rt_node(args);
+            assert_refused(&run, &[big, "1073741824 bytes"]);
+        }
+    }
+    assert!(!out.exists() && !toml.exists());
+}

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use nms_core::{Muscle, N_MUSCLES};
 
-use crate::columns::{Columns, ColumnsError};
+use crate::columns::{header_names, Columns, ColumnsError};
 use crate::config::PerMuscle;
+use crate::input_file;
 
 /// What drives the muscles in a trial file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +81,8 @@ impl TrialRows {
     /// drives (channel c is the column of muscle c, as `replay` publishes them), so muscles that
     /// share an electrode share its column.
     pub fn read(path: &Path, channels: &PerMuscle<u32>) -> Result<Self, TrialError> {
-        let header = read_header(path)?;
+        let bytes = input_file::read(path).map_err(ColumnsError::from)?;
+        let header = header_names(&bytes, path)?;
         let has = |name: &str| header.iter().any(|h| h == name);
         let emg_names: Vec<String> = Muscle::ALL
             .iter()
@@ -117,7 +119,7 @@ impl TrialRows {
         };
         let mut wanted: Vec<&str> = vec!["time_s", "elbow_angle_deg", "torque_nm"];
         wanted.extend(drive_columns.iter().map(String::as_str));
-        let cols = Columns::read(path, &wanted)?;
+        let cols = Columns::parse(&bytes, path, &wanted)?;
         for k in 0..wanted.len() {
             cols.require_finite(k)?;
         }
@@ -198,23 +200,6 @@ impl TrialRows {
         }
         trial
     }
-}
-
-fn read_header(path: &Path) -> Result<Vec<String>, ColumnsError> {
-    let read_err = |e: csv::Error| ColumnsError::Read {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(read_err)?;
-    Ok(reader
-        .headers()
-        .map_err(read_err)?
-        .iter()
-        .map(str::to_string)
-        .collect())
 }
 
 pub(crate) fn min_max(v: &[f64]) -> (f64, f64) {

@@ -17,15 +17,14 @@ use emg_filter::{
     ActivationConfig, Band, ChainConfig, FilterSpec, FirstOrderParams, LloydBesierParams,
     MvcNormalizer,
 };
-use nms_core::{
-    import_elbow_muscles, ModelConfig, Muscle, MuscleParams, Preset, Tendon, N_MUSCLES,
-};
+use nms_core::{parse_elbow_muscles, ModelConfig, Muscle, MuscleParams, Preset, Tendon, N_MUSCLES};
 
 use super::ranges;
 use super::{
     ActivationModelKind, ActivationSection, Config, FilterSection, ModelSection, PresetName,
     Realtime, Services, Subject, TendonName,
 };
+use crate::input_file;
 use crate::messages::MAX_CHANNELS;
 use crate::pipeline::live::LiveNode;
 use crate::pipeline::{PipelineSettings, StreamLimits};
@@ -150,7 +149,7 @@ pub fn command_line_model(
             "--osim {}: only the arm26 preset takes OpenSim muscle parameters",
             path.display()
         );
-        config.muscles = import_elbow_muscles(path)?;
+        config.muscles = parse_elbow_muscles(&input_file::read_text(path)?, path)?;
     }
     Ok(config)
 }

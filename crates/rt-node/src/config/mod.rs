@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::input_file::InputFileError;
+
 pub mod design;
 pub mod ranges;
 
@@ -292,11 +294,8 @@ pub struct Config {
 /// Why a configuration could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("config {path}: cannot read: {source}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("config {0}")]
+    Input(#[from] InputFileError),
     #[error("config {path}: {message}")]
     Parse { path: PathBuf, message: String },
 }
@@ -312,10 +311,7 @@ impl Config {
     pub fn load(paths: &[PathBuf]) -> Result<Self, ConfigError> {
         let mut layers = Vec::with_capacity(paths.len());
         for path in paths {
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-                path: path.clone(),
-                source,
-            })?;
+            let text = crate::input_file::read_text(path)?;
             layers.push((path.clone(), text));
         }
         let borrowed: Vec<(&Path, &str)> = layers

@@ -5,16 +5,15 @@
 
 use std::path::PathBuf;
 
+use crate::input_file::InputFileError;
+
 /// Errors of [`Recording::load`](super::Recording::load), the format readers and the native
 /// writer.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    /// The file could not be opened or read.
-    #[error("{}: cannot read: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    /// The file could not be opened or read, or is too large to.
+    #[error(transparent)]
+    Input(#[from] InputFileError),
     /// The file could not be created or written.
     #[error("{}: cannot write: {source}", path.display())]
     Write {

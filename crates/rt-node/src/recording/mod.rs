@@ -100,10 +100,7 @@ impl Recording {
         markers: &Markers,
     ) -> Result<Recording, RecordingError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| RecordingError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = crate::input_file::read(path)?;
         let format = Format::detect(path, &bytes).ok_or_else(|| RecordingError::UnknownFormat {
             path: path.to_path_buf(),
         })?;

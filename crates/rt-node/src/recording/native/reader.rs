@@ -40,10 +40,7 @@ impl NativeFile {
     /// Reads a native file from disk.
     pub fn read(path: impl AsRef<Path>) -> Result<NativeFile, RecordingError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| RecordingError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = crate::input_file::read(path)?;
         Self::parse(&bytes, path)
     }
 
