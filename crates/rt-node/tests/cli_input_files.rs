@@ -249,3 +249,35 @@ fn inputs_past_the_size_limit_are_refused_naming_file_and_limit() {
     }
     assert!(!out.exists() && !toml.exists());
 }
+
+/// Defect 23 (a): a FIFO without a writer used to block `offline` forever in `open`; now it
+/// reads as an empty file, refused in one line. `rt_node_within` kills a hung child, so a
+/// regression fails here instead of hanging the suite.
+#[test]
+fn a_fifo_without_a_writer_is_refused_not_waited_for() {
+    let dir = TempDir::new("fifo");
+    let fifo = dir.0.join("rec.csv");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let out = dir.0.join("out.csv");
+    let runs: [&[&str]; 2] = [
+        &["offline", "--input", s(&fifo), "--output", s(&out)],
+        &[
+            "simulate",
+            "--model",
+            "paper",
+            "--input",
+            s(&fifo),
+            "--output",
+            s(&out),
+        ],
+    ];
+    for args in runs {
+        let run = rt_node_within(Duration::from_secs(20), args);
+        assert_refused(&run, &[s(&fifo)]);
+    }
+    assert!(!out.exists());
+}
