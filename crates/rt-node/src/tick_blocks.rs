@@ -33,6 +33,15 @@ pub fn frame_channels(rec: &Recording) -> Vec<usize> {
     })
 }
 
+/// How many of the recording's channels [`frame_channels`] leaves out of a frame, which carries
+/// at most 16: what `offline` and `replay` warn about, since those channels are never seen.
+pub fn channels_left_out(rec: &Recording) -> usize {
+    if rec.emg.n_channels() <= MAX_CHANNELS {
+        return 0;
+    }
+    rec.emg.n_channels() - frame_channels(rec).len()
+}
+
 /// What one millisecond of the recording publishes.
 #[derive(Debug, Clone, Copy)]
 pub struct TickBlock {

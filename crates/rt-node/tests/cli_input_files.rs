@@ -281,3 +281,35 @@ fn a_fifo_without_a_writer_is_refused_not_waited_for() {
     }
     assert!(!out.exists());
 }
+
+/// Defect 23 (b): a frame carries 16 channels; a CSV with 1000 EMG columns used the first 16
+/// without a word. The output is still written, and one warning line says how many were left out.
+#[test]
+fn channels_past_a_frame_are_named_in_one_warning() {
+    let dir = TempDir::new("wide");
+    let columns = 1000;
+    let mut text = String::from("time_s");
+    for c in 0..columns {
+        text += &format!(",ch{c}");
+    }
+    text.push('\n');
+    for row in 0..100 {
+        text += &format!("{}", row as f64 / 2000.0);
+        for c in 0..columns {
+            text += &format!(",{}", 1e-4 * ((row * 7 + c * 3) % 11) as f64 - 5e-4);
+        }
+        text.push('\n');
+    }
+    let input = dir.file("wide.csv", &text);
+    let out = dir.0.join("out.csv");
+    let run = rt_node(&["offline", "--input", s(&input), "--output", s(&out)]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("984 of")).collect();
+    assert_eq!(warnings.len(), 1, "{stderr}");
+    assert!(
+        warnings[0].starts_with(&format!("warning: {}:", s(&input))),
+        "{stderr}"
+    );
+    assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 10);
+}

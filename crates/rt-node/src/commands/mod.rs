@@ -11,7 +11,12 @@ mod simulate;
 mod synth;
 mod validate;
 
+use std::path::Path;
+
 use crate::cli::Command;
+use crate::messages::MAX_CHANNELS;
+use crate::recording::Recording;
+use crate::tick_blocks::channels_left_out;
 
 /// Runs one subcommand.
 pub fn dispatch(command: Command) -> anyhow::Result<()> {
@@ -34,4 +39,20 @@ pub fn dispatch(command: Command) -> anyhow::Result<()> {
 pub fn one_line_error(err: &anyhow::Error) -> String {
     let text = format!("{err:#}");
     text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Prints, one line each, what loading the recording at `path` warned about and how many of its
+/// channels a frame leaves out (`offline` and `replay`).
+fn warn_about_recording(path: &Path, rec: &Recording) {
+    for warning in &rec.warnings {
+        eprintln!("warning: {}: {warning}", path.display());
+    }
+    let left_out = channels_left_out(rec);
+    if left_out > 0 {
+        eprintln!(
+            "warning: {}: {left_out} of its {} EMG channels are ignored: a frame carries {MAX_CHANNELS}, silent channels are dropped first",
+            path.display(),
+            rec.emg.n_channels()
+        );
+    }
 }

@@ -22,9 +22,7 @@ pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
     refuse_overwrite(&args.output, inputs.map(PathBuf::as_path))?;
     let config = Config::load(&args.config.config)?;
     let rec = Recording::load_with_markers(&args.input, &config.markers)?;
-    for warning in &rec.warnings {
-        eprintln!("warning: {}: {warning}", args.input.display());
-    }
+    super::warn_about_recording(&args.input, &rec);
     // Every configuration error before the output file exists, so a refused run leaves none.
     let mut pipeline = Pipeline::new(&design::pipeline_settings(&config)?, rec.emg.sample_rate_hz)?;
     let file = std::fs::File::create(&args.output)

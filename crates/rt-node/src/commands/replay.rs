@@ -30,9 +30,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     );
     let config = Config::load(&args.config.config)?;
     let rec = Recording::load_with_markers(&args.input, &config.markers)?;
-    for warning in &rec.warnings {
-        eprintln!("warning: {}: {warning}", args.input.display());
-    }
+    super::warn_about_recording(&args.input, &rec);
     if rec.angle.is_none() {
         eprintln!(
             "warning: {}: no elbow angle; only EMG is published (the node will flag ANGLE_STALE)",
