@@ -328,12 +328,16 @@ impl Config {
             let layer = parse_table(path, text)?;
             merge(&mut merged, layer);
             // Deserialising after every layer pins a bad key on the file that brought it in.
-            toml::Value::Table(merged.clone())
+            let config = toml::Value::Table(merged.clone())
                 .try_into::<Config>()
                 .map_err(|e| ConfigError::Parse {
                     path: path.to_path_buf(),
                     message: one_line(&e.to_string()),
                 })?;
+            check_service_names(&config.services).map_err(|message| ConfigError::Parse {
+                path: path.to_path_buf(),
+                message,
+            })?;
         }
         toml::Value::Table(merged)
             .try_into()
@@ -363,13 +367,72 @@ fn merge(base: &mut toml::Table, layer: toml::Table) {
     }
 }
 
+/// Service names end up in log lines and messages: a control character (a newline, a terminal
+/// escape) would forge or garble them, so a name is non-empty and printable.
+fn check_service_names(services: &Services) -> Result<(), String> {
+    let names = [
+        ("emg", &services.emg),
+        ("joint_state", &services.joint_state),
+        ("torque", &services.torque),
+    ];
+    for (key, name) in names {
+        if name.is_empty() || name.chars().any(char::is_control) {
+            return Err(format!(
+                "services.{key} = \"{}\": a service name must be non-empty and printable",
+                name.escape_debug()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A parser's message on one line, with any control character it quotes from the file escaped,
+/// so that neither the terminal nor a log line receives it as it is.
 fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
+    let mut line = String::with_capacity(s.len());
+    for c in s.split_whitespace().collect::<Vec<_>>().join(" ").chars() {
+        if c.is_control() {
+            line.extend(c.escape_default());
+        } else {
+            line.push(c);
+        }
+    }
+    line
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 15 #21: a parse error quotes the file; control characters in it (a terminal escape,
+    /// a carriage return) must not reach the terminal or the log as they are.
+    #[test]
+    fn a_parse_error_shows_control_characters_escaped() {
+        let err = Config::from_layers(&[(
+            Path::new("t.toml"),
+            "[model]\npreset = \"\u{1b}[2J\u{7}x\r\"\n",
+        )])
+        .unwrap_err()
+        .to_string();
+        assert!(!err.chars().any(char::is_control), "{err:?}");
+        assert!(err.contains("\\u{1b}"), "{err:?}");
+    }
+
+    /// Issue 15 #21: a service name with a newline split log lines; names are printable.
+    #[test]
+    fn a_service_name_with_a_control_character_is_refused() {
+        let err = Config::from_layers(&[(
+            Path::new("s.toml"),
+            "[services]\ntorque = \"elbow/torque\\nINFO forged line\"\n",
+        )])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("s.toml") && err.contains("services.torque"),
+            "{err}"
+        );
+        assert!(!err.chars().any(char::is_control), "{err:?}");
+    }
 
     #[test]
     fn defaults_parse_and_match_the_interface() {
