@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use nms_core::Muscle;
 
-use crate::config::{Config, FreeGroup, PresetName, TendonName};
+use crate::config::{Config, FreeGroup};
 
 use super::params::model_name;
 use super::Calibration;
@@ -134,8 +134,8 @@ pub fn config_layer(c: &Calibration) -> String {
     let f = &c.fitted;
     // The values only mean something for the model they were fitted with.
     let _ = writeln!(s, "\n[model]");
-    let _ = writeln!(s, "preset = \"{}\"", preset_name(f.model.preset));
-    let _ = writeln!(s, "tendon = \"{}\"", tendon_name(f.model.tendon));
+    let _ = writeln!(s, "preset = \"{}\"", f.model.preset.name());
+    let _ = writeln!(s, "tendon = \"{}\"", f.model.tendon.name());
     for group in c.space.written_groups() {
         match group {
             FreeGroup::Strength => per_muscle(
@@ -190,20 +190,5 @@ fn activation_keys(s: &mut String, groups: &[FreeGroup], f: &Config) {
         for l in lines {
             let _ = writeln!(s, "{l}");
         }
-    }
-}
-
-fn preset_name(p: PresetName) -> &'static str {
-    match p {
-        PresetName::Arm26 => "arm26",
-        PresetName::Paper => "paper",
-        PresetName::Double => "double",
-    }
-}
-
-fn tendon_name(t: TendonName) -> &'static str {
-    match t {
-        TendonName::Rigid => "rigid",
-        TendonName::Compliant => "compliant",
     }
 }

@@ -35,10 +35,25 @@ pub fn dispatch(command: Command) -> anyhow::Result<()> {
     }
 }
 
-/// An error and its causes on one line, outermost first.
+/// An error and its causes on one line, outermost first. Errors quote files (a TOML layer, a
+/// CSV cell, a C3D label), so any control character they carry is escaped (`\u{1b}`): neither
+/// the terminal nor a log line receives it as it is.
 pub fn one_line_error(err: &anyhow::Error) -> String {
     let text = format!("{err:#}");
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
+    let mut line = String::with_capacity(text.len());
+    for c in text
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .chars()
+    {
+        if c.is_control() {
+            line.extend(c.escape_default());
+        } else {
+            line.push(c);
+        }
+    }
+    line
 }
 
 /// Prints, one line each, what loading the recording at `path` warned about and how many of its

@@ -33,11 +33,11 @@ pub fn run(args: ValidateArgs) -> anyhow::Result<()> {
         args.osim.as_deref(),
     )?)?;
     let double = run(command_line_model(PresetName::Double, None, None)?)?;
-    let model_name = format!("{:?}", args.model).to_lowercase();
+    let model_name = args.model.name();
     let validation = PaperValidation {
         reference: &reference,
         time_s: &input.time_s,
-        model_name: &model_name,
+        model_name,
         model: &model,
         double: &double,
     };

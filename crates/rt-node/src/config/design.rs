@@ -119,19 +119,10 @@ fn preset_model_named(
         (_, None | Some(TendonName::Rigid)) => Tendon::Rigid,
         (_, Some(TendonName::Compliant)) => anyhow::bail!(
             "{asked}: only the arm26 preset has a compliant tendon (preset \"{}\" has the paper's rigid one: {fix})",
-            preset_name(preset)
+            preset.name()
         ),
     };
     Ok(ModelConfig::preset(preset_core, tendon_core))
-}
-
-/// The config spelling of a preset.
-pub fn preset_name(preset: PresetName) -> &'static str {
-    match preset {
-        PresetName::Arm26 => "arm26",
-        PresetName::Paper => "paper",
-        PresetName::Double => "double",
-    }
 }
 
 /// The model of `--model`/`--tendon` on the command line (`simulate`, `validate`), with the
