@@ -58,6 +58,9 @@ const CONSTANTS: &[&str] = &[
     "RT_NODE_STATUS_OVERRUN",
     "RT_NODE_STATUS_NOT_NORMALIZED",
     "RT_NODE_STATUS_WARMUP",
+    "RT_NODE_STATUS_ANGLE_FAULT",
+    "RT_NODE_STATUS_CLOCK_SKEW",
+    "RT_NODE_STATUS_EMG_OVERFLOW",
 ];
 
 /// The C program: one `key value` line per size, alignment, offset, field size and constant.
@@ -108,6 +111,9 @@ fn rust_layout() -> BTreeMap<String, usize> {
         status::OVERRUN as usize,
         status::NOT_NORMALIZED as usize,
         status::WARMUP as usize,
+        status::ANGLE_FAULT as usize,
+        status::CLOCK_SKEW as usize,
+        status::EMG_OVERFLOW as usize,
     ];
     for (k, v) in CONSTANTS.iter().zip(constants) {
         m.insert((*k).to_owned(), v);

@@ -28,7 +28,7 @@ import iceoryx2 as iox2
 
 MAX_MUSCLES = 8
 
-# TorqueSample.status bits (interfaces.md).
+# TorqueSample.status bits (interfaces.md; 0x100 and up from MSG_VERSION 2, see the README).
 STATUS_BITS = {
     0x01: "VALID",
     0x02: "EMG_STALE",
@@ -38,11 +38,14 @@ STATUS_BITS = {
     0x20: "OVERRUN",
     0x40: "NOT_NORMALIZED",
     0x80: "WARMUP",
+    0x100: "ANGLE_FAULT",
+    0x200: "CLOCK_SKEW",
+    0x400: "EMG_OVERFLOW",
 }
 
 
 class TorqueSample(ctypes.Structure):
-    """The C layout of rt_node::messages::TorqueSample (MSG_VERSION 1, 128 bytes)."""
+    """The C layout of rt_node::messages::TorqueSample (MSG_VERSION 2, 128 bytes)."""
 
     _fields_ = [
         ("seq", ctypes.c_uint64),

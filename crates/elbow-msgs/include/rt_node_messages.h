@@ -1,4 +1,4 @@
-/* rt-node message layouts for C and C++ subscribers (MSG_VERSION 1).
+/* rt-node message layouts for C and C++ subscribers (MSG_VERSION 2).
  *
  * Mirrors crates/elbow-msgs/src/lib.rs field for field; tests/messages_c_layout.rs compiles
  * this header and checks every size and offset against the Rust definitions.
@@ -10,7 +10,7 @@
 
 #include <stdint.h>
 
-#define RT_NODE_MSG_VERSION 1u
+#define RT_NODE_MSG_VERSION 2u
 #define RT_NODE_MAX_CHANNELS 16
 #define RT_NODE_MAX_SAMPLES_PER_FRAME 32
 #define RT_NODE_MAX_MUSCLES 8
@@ -24,6 +24,9 @@
 #define RT_NODE_STATUS_OVERRUN 0x20u        /* the tick finished late */
 #define RT_NODE_STATUS_NOT_NORMALIZED 0x40u /* no MVC for a mapped channel */
 #define RT_NODE_STATUS_WARMUP 0x80u         /* filters still settling */
+#define RT_NODE_STATUS_ANGLE_FAULT 0x100u   /* angle or velocity non-finite, implausible or too fast */
+#define RT_NODE_STATUS_CLOCK_SKEW 0x200u    /* joint state stamped on another clock than the EMG */
+#define RT_NODE_STATUS_EMG_OVERFLOW 0x400u  /* more EMG in one tick than the node processes */
 
 /* Service "emg/raw". */
 typedef struct EmgFrame {

@@ -47,8 +47,9 @@ pub use iceoryx2;
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Version of the message layouts below; bumped on any change to them.
-pub const MSG_VERSION: u32 = 1;
+/// Version of the contract below (layouts and status bits); bumped on any change to them.
+/// 2 added `ANGLE_FAULT`, `CLOCK_SKEW` and `EMG_OVERFLOW`; the layouts are those of 1.
+pub const MSG_VERSION: u32 = 2;
 
 /// Most EMG channels one [`EmgFrame`] carries.
 pub const MAX_CHANNELS: usize = 16;
@@ -61,8 +62,7 @@ pub const MAX_MUSCLES: usize = 8;
 
 /// Bits of [`TorqueSample::status`].
 ///
-/// `VALID` is cleared by `EMG_STALE`, `ANGLE_STALE`, `CHANNEL_FAULT` (of a mapped channel),
-/// `NOT_NORMALIZED` and `WARMUP`; `CLAMPED` and `OVERRUN` leave it set. When `VALID` is clear the
+/// `VALID` is cleared by every bit but `CLAMPED` and `OVERRUN`, which leave it set. When `VALID` is clear the
 /// three torques are 0.0 (fail-safe), while activations and forces still carry the estimate.
 pub mod status {
     /// The sample is fit for control.
@@ -81,12 +81,21 @@ pub mod status {
     pub const NOT_NORMALIZED: u32 = 0x40;
     /// The filters are still settling.
     pub const WARMUP: u32 = 0x80;
+    /// The joint angle or velocity is non-finite, outside the configured plausible range, or
+    /// moving faster than the configured bound.
+    pub const ANGLE_FAULT: u32 = 0x100;
+    /// The joint state's stamp disagrees with the EMG clock by more than the configured bound
+    /// (another clock, or a source stamping in the future).
+    pub const CLOCK_SKEW: u32 = 0x200;
+    /// More EMG arrived in one tick than the node processes per tick: the rest waited or was
+    /// lost, so the estimate lags its input.
+    pub const EMG_OVERFLOW: u32 = 0x400;
 }
 
 /// Names of the set bits of a [`TorqueSample::status`] word, for people: `"VALID|CLAMPED"`,
 /// or `"-"` when none is set.
 pub fn status_names(bits: u32) -> String {
-    const NAMES: [(u32, &str); 8] = [
+    const NAMES: [(u32, &str); 11] = [
         (status::VALID, "VALID"),
         (status::EMG_STALE, "EMG_STALE"),
         (status::ANGLE_STALE, "ANGLE_STALE"),
@@ -95,6 +104,9 @@ pub fn status_names(bits: u32) -> String {
         (status::OVERRUN, "OVERRUN"),
         (status::NOT_NORMALIZED, "NOT_NORMALIZED"),
         (status::WARMUP, "WARMUP"),
+        (status::ANGLE_FAULT, "ANGLE_FAULT"),
+        (status::CLOCK_SKEW, "CLOCK_SKEW"),
+        (status::EMG_OVERFLOW, "EMG_OVERFLOW"),
     ];
     let names: Vec<&str> = NAMES
         .iter()
@@ -317,7 +329,7 @@ mod tests {
             status_names(status::CLAMPED | status::VALID),
             "VALID|CLAMPED"
         );
-        assert_eq!(status_names(0xff).split('|').count(), 8);
-        assert_eq!(status_names(0x100), "-", "an unknown bit has no name");
+        assert_eq!(status_names(0x7ff).split('|').count(), 11);
+        assert_eq!(status_names(0x800), "-", "an unknown bit has no name");
     }
 }

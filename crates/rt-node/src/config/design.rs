@@ -27,7 +27,7 @@ use super::{
 use crate::input_file;
 use crate::messages::MAX_CHANNELS;
 use crate::pipeline::live::LiveNode;
-use crate::pipeline::{PipelineSettings, StreamLimits};
+use crate::pipeline::{JointBounds, PipelineSettings, StreamLimits};
 use crate::rt::{RtLoopConfig, RtSetup};
 
 const NS_PER_MS: f64 = 1e6;
@@ -211,6 +211,10 @@ pub fn check_ranges(config: &Config) -> anyhow::Result<()> {
     ranges::ANGLE_TIMEOUT_MS.check(l.angle_timeout_ms)?;
     ranges::TORQUE_LIMIT_NM.check(l.torque_limit_nm)?;
     ranges::WARMUP_MS.check(l.warmup_ms)?;
+    ranges::ANGLE_MIN_DEG.check(l.angle_min_deg)?;
+    ranges::ANGLE_MAX_DEG.check(l.angle_max_deg)?;
+    ranges::MAX_VELOCITY_DEG_S.check(l.max_velocity_deg_s)?;
+    ranges::MAX_CLOCK_SKEW_MS.check(l.max_clock_skew_ms)?;
     Ok(())
 }
 
@@ -255,6 +259,12 @@ pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
             emg_timeout_ns: ns(limits.emg_timeout_ms),
             angle_timeout_ns: ns(limits.angle_timeout_ms),
             torque_limit_nm: limits.torque_limit_nm,
+            joint: JointBounds {
+                min_angle_rad: limits.angle_min_deg.to_radians(),
+                max_angle_rad: limits.angle_max_deg.to_radians(),
+                max_velocity_rad_s: limits.max_velocity_deg_s.to_radians(),
+            },
+            max_clock_skew_ns: ns(limits.max_clock_skew_ms),
         },
     })
 }
@@ -386,6 +396,10 @@ mod tests {
             ("[limits]\nangle_timeout_ms = -20.0", "[limits] angle_timeout_ms = -20: must be within [1, 1000] ms"),
             ("[limits]\ntorque_limit_nm = 0.0", "[limits] torque_limit_nm = 0: must be within (0, 300] N·m"),
             ("[limits]\nwarmup_ms = -200.0", "[limits] warmup_ms = -200: must be within [0, 10000] ms"),
+            ("[limits]\nangle_min_deg = 10.0", "[limits] angle_min_deg = 10: must be within [-90, 0]°"),
+            ("[limits]\nangle_max_deg = nan", "[limits] angle_max_deg = NaN: must be within [90, 180]°"),
+            ("[limits]\nmax_velocity_deg_s = 1e9", "[limits] max_velocity_deg_s = 1000000000: must be within [10, 10000] °/s"),
+            ("[limits]\nmax_clock_skew_ms = 0.0", "[limits] max_clock_skew_ms = 0: must be within [1, 1000] ms"),
         ];
         for (layer, expected) in cases {
             let config = layered(layer).unwrap();

@@ -275,6 +275,10 @@ pub struct Limits {
     pub angle_timeout_ms: f64,
     pub torque_limit_nm: f64,
     pub warmup_ms: f64,
+    pub angle_min_deg: f64,
+    pub angle_max_deg: f64,
+    pub max_velocity_deg_s: f64,
+    pub max_clock_skew_ms: f64,
 }
 
 /// Optional real-time settings of the 1 kHz thread.

@@ -219,9 +219,29 @@ pub const TORQUE_LIMIT_NM: Range =
     Range::new("[limits] torque_limit_nm", Open(0.0), Closed(300.0), " N·m");
 /// 0 (no warm-up) is allowed for replays whose filters are known to have settled.
 pub const WARMUP_MS: Range = Range::new("[limits] warmup_ms", Closed(0.0), Closed(10_000.0), " ms");
+/// The plausible elbow range: at most 90° of hyperextension, and above 0° only a range that
+/// still admits full extension; the upper end at least a right angle and at most 180°.
+pub const ANGLE_MIN_DEG: Range =
+    Range::new("[limits] angle_min_deg", Closed(-90.0), Closed(0.0), "°");
+pub const ANGLE_MAX_DEG: Range =
+    Range::new("[limits] angle_max_deg", Closed(90.0), Closed(180.0), "°");
+/// Slower than 10 °/s would fault an ordinary movement; above 10 000 °/s no bound is left.
+pub const MAX_VELOCITY_DEG_S: Range = Range::new(
+    "[limits] max_velocity_deg_s",
+    Closed(10.0),
+    Closed(10_000.0),
+    " °/s",
+);
+/// From a tick (below it, the two queues' own jitter would fault) to 1 s.
+pub const MAX_CLOCK_SKEW_MS: Range = Range::new(
+    "[limits] max_clock_skew_ms",
+    Closed(1.0),
+    Closed(1000.0),
+    " ms",
+);
 
 /// Every range, in `config/default.toml`'s order.
-pub const ALL: [Range; 22] = [
+pub const ALL: [Range; 26] = [
     BANDPASS_ORDER,
     BANDPASS_LOW_HZ,
     BANDPASS_HIGH_HZ,
@@ -244,6 +264,10 @@ pub const ALL: [Range; 22] = [
     ANGLE_TIMEOUT_MS,
     TORQUE_LIMIT_NM,
     WARMUP_MS,
+    ANGLE_MIN_DEG,
+    ANGLE_MAX_DEG,
+    MAX_VELOCITY_DEG_S,
+    MAX_CLOCK_SKEW_MS,
 ];
 
 #[cfg(test)]

@@ -13,7 +13,10 @@ pub const INVALIDATING: u32 = status::EMG_STALE
     | status::ANGLE_STALE
     | status::CHANNEL_FAULT
     | status::NOT_NORMALIZED
-    | status::WARMUP;
+    | status::WARMUP
+    | status::ANGLE_FAULT
+    | status::CLOCK_SKEW
+    | status::EMG_OVERFLOW;
 
 /// Fills `out` for the newest completed tick (`None`: nothing computed yet, so EMG_STALE).
 ///

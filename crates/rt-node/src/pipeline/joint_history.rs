@@ -1,7 +1,7 @@
 //! The last joint states, oldest first, in a fixed ring: each stream tick takes the newest one
 //! stamped at or before its own time, so a joint state that arrives early is not used too soon.
 
-use crate::messages::JointState;
+use super::joint_check::CheckedJoint;
 
 /// Joint states kept: every one the node's joint-state queue can hold (256, the subscriber
 /// buffer of `elbow/joint_state`), plus 16 for a source running 16 ms ahead of the EMG. After a
@@ -13,7 +13,7 @@ pub const JOINT_HISTORY: usize = 256 + 16;
 
 #[derive(Debug, Clone, Copy)]
 pub(super) struct JointHistory {
-    ring: [JointState; JOINT_HISTORY],
+    ring: [CheckedJoint; JOINT_HISTORY],
     len: usize,
     /// Index of the oldest entry.
     start: usize,
@@ -22,7 +22,7 @@ pub(super) struct JointHistory {
 impl Default for JointHistory {
     fn default() -> Self {
         Self {
-            ring: [JointState::default(); JOINT_HISTORY],
+            ring: [CheckedJoint::default(); JOINT_HISTORY],
             len: 0,
             start: 0,
         }
@@ -30,7 +30,7 @@ impl Default for JointHistory {
 }
 
 impl JointHistory {
-    pub(super) fn push(&mut self, joint: JointState) {
+    pub(super) fn push(&mut self, joint: CheckedJoint) {
         if self.len == JOINT_HISTORY {
             self.ring[self.start] = joint;
             self.start = (self.start + 1) % JOINT_HISTORY;
@@ -40,15 +40,15 @@ impl JointHistory {
         }
     }
 
-    fn iter(&self) -> impl DoubleEndedIterator<Item = &JointState> {
+    fn iter(&self) -> impl DoubleEndedIterator<Item = &CheckedJoint> {
         (0..self.len).map(move |k| &self.ring[(self.start + k) % JOINT_HISTORY])
     }
 
     /// The newest state stamped at or before `t_ns`, else the oldest one kept.
-    pub(super) fn at(&self, t_ns: u64) -> Option<&JointState> {
+    pub(super) fn at(&self, t_ns: u64) -> Option<&CheckedJoint> {
         self.iter()
             .rev()
-            .find(|j| j.t_ns <= t_ns)
+            .find(|j| j.state.t_ns <= t_ns)
             .or_else(|| self.iter().next())
     }
 }
@@ -56,12 +56,16 @@ impl JointHistory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::messages::JointState;
 
-    fn joint(t_ns: u64) -> JointState {
-        JointState {
-            t_ns,
-            angle_rad: t_ns as f64,
-            ..JointState::default()
+    fn joint(t_ns: u64) -> CheckedJoint {
+        CheckedJoint {
+            state: JointState {
+                t_ns,
+                angle_rad: t_ns as f64,
+                ..JointState::default()
+            },
+            ..CheckedJoint::default()
         }
     }
 
@@ -70,18 +74,18 @@ mod tests {
         let mut h = JointHistory::default();
         assert!(h.at(5).is_none());
         [10, 20, 30].into_iter().for_each(|t| h.push(joint(t)));
-        assert_eq!(h.at(25).map(|j| j.t_ns), Some(20));
-        assert_eq!(h.at(30).map(|j| j.t_ns), Some(30));
-        assert_eq!(h.at(5).map(|j| j.t_ns), Some(10));
+        assert_eq!(h.at(25).map(|j| j.state.t_ns), Some(20));
+        assert_eq!(h.at(30).map(|j| j.state.t_ns), Some(30));
+        assert_eq!(h.at(5).map(|j| j.state.t_ns), Some(10));
     }
 
     #[test]
     fn a_full_ring_drops_the_oldest() {
         let mut h = JointHistory::default();
         (1..=JOINT_HISTORY as u64 + 2).for_each(|t| h.push(joint(t)));
-        assert_eq!(h.at(0).map(|j| j.t_ns), Some(3));
+        assert_eq!(h.at(0).map(|j| j.state.t_ns), Some(3));
         assert_eq!(
-            h.at(u64::MAX).map(|j| j.t_ns),
+            h.at(u64::MAX).map(|j| j.state.t_ns),
             Some(JOINT_HISTORY as u64 + 2)
         );
     }

@@ -15,8 +15,8 @@
 //! (which `config::design` makes from the configuration); nothing after it allocates, locks or
 //! fails: faults become status bits.
 //!
-//! Inside: the stream's time base ([`stream`]), the joint states kept ([`joint_history`]), the
-//! electromechanical delay ([`delay`]), the fail-safe policy ([`fail_safe`]) and the adapter to
+//! Inside: the stream's time base ([`stream`]), the plausibility of joint states
+//! ([`joint_check`]) and those kept ([`joint_history`]), the electromechanical delay ([`delay`]), the fail-safe policy ([`fail_safe`]) and the adapter to
 //! the 1 kHz loop ([`live`]).
 
 use emg_filter::{
@@ -30,12 +30,15 @@ use crate::messages::{
 
 mod delay;
 pub mod fail_safe;
+mod joint_check;
 mod joint_history;
 pub mod live;
 mod stream;
 
 use delay::ExcitationDelay;
 pub use fail_safe::fail_safe_sample;
+pub use joint_check::JointBounds;
+use joint_check::JointCheck;
 use joint_history::JointHistory;
 pub use joint_history::JOINT_HISTORY;
 use stream::{CompletedTick, Stream};
@@ -71,6 +74,11 @@ pub struct StreamLimits {
     pub angle_timeout_ns: u64,
     /// The published torque is clamped to ± this (CLAMPED), N·m.
     pub torque_limit_nm: f64,
+    /// A joint state outside these is ANGLE_FAULT.
+    pub joint: JointBounds,
+    /// A joint state whose delay from stamp to arrival differs from the EMG's by more than this
+    /// is on another clock: CLOCK_SKEW.
+    pub max_clock_skew_ns: u64,
 }
 
 /// The result of one stream tick, before the fail-safe policy of [`fail_safe_sample`].
@@ -87,7 +95,7 @@ pub struct TickOutput {
     pub flexor_torque_nm: f64,
     pub extensor_torque_nm: f64,
     /// Status bits known at the tick: CHANNEL_FAULT, NOT_NORMALIZED, WARMUP, ANGLE_STALE (no
-    /// joint state yet). Staleness at publication time is added by [`Pipeline::sample_at`].
+    /// joint state yet), ANGLE_FAULT, CLOCK_SKEW. Staleness at publication time is added by [`Pipeline::sample_at`].
     pub status: u32,
     /// Normalised envelope u per muscle, before the activation mapping.
     pub excitation: [f64; N_MUSCLES],
@@ -119,6 +127,7 @@ pub struct Pipeline {
     /// be designed for, or a frame past the contract. Cleared when a frame starts a stream.
     stream_fault: bool,
     stream: Option<Stream>,
+    joint_check: JointCheck,
     joints: JointHistory,
     /// When EMG and joint states last arrived (the receiver's clock), ns.
     emg_arrival_ns: Option<u64>,
@@ -162,6 +171,7 @@ impl Pipeline {
             faults: [FaultFlags::NONE; MAX_CHANNELS],
             stream_fault: false,
             stream: None,
+            joint_check: JointCheck::new(settings.limits.joint),
             joints: JointHistory::default(),
             emg_arrival_ns: None,
             joint_arrival_ns: None,
@@ -170,11 +180,13 @@ impl Pipeline {
         })
     }
 
-    /// Keeps a joint state for the stream ticks to come: each uses the newest one stamped at or
-    /// before its own time, so a joint state that arrives early is not used too soon.
-    /// `arrival_ns` is when it was received, on the clock [`Pipeline::sample_at`] is asked with.
+    /// Checks a joint state and keeps it for the stream ticks to come: each uses the newest one
+    /// stamped at or before its own time, so a joint state that arrives early is not used too
+    /// soon. `arrival_ns` is when it was received, on the clock [`Pipeline::sample_at`] is
+    /// asked with (and the EMG frames' arrivals are given in).
     pub fn push_joint_state(&mut self, joint: &JointState, arrival_ns: u64) {
-        self.joints.push(*joint);
+        let checked = self.joint_check.check(joint, arrival_ns);
+        self.joints.push(checked);
         self.joint_arrival_ns = Some(arrival_ns);
     }
 
@@ -287,7 +299,15 @@ impl Pipeline {
             bits |= status::WARMUP;
         }
         let angle_rad = match self.joints.at(completed.t_ns) {
-            Some(j) => j.angle_rad,
+            Some(j) => {
+                if j.fault {
+                    bits |= status::ANGLE_FAULT;
+                }
+                if self.is_skewed(j.delay_ns, completed.emg_t_ns) {
+                    bits |= status::CLOCK_SKEW;
+                }
+                j.state.angle_rad
+            }
             None => {
                 bits |= status::ANGLE_STALE;
                 0.0
@@ -326,6 +346,17 @@ impl Pipeline {
         };
         self.latest = Some(out);
         out
+    }
+
+    /// Whether a joint state that arrived `joint_delay_ns` after its stamp is on another clock
+    /// than the EMG frame just received, whose newest sample is stamped `emg_t_ns`: on one
+    /// clock both travel through the same queues, so their delays agree.
+    fn is_skewed(&self, joint_delay_ns: i128, emg_t_ns: u64) -> bool {
+        let Some(arrival_ns) = self.emg_arrival_ns else {
+            return false;
+        };
+        let emg_delay_ns = i128::from(arrival_ns) - i128::from(emg_t_ns);
+        (emg_delay_ns - joint_delay_ns).unsigned_abs() > u128::from(self.limits.max_clock_skew_ns)
     }
 
     /// The newest completed tick, if any.
