@@ -45,6 +45,9 @@ fn joint(tick: u64, angle_rad: f64) -> JointState {
     }
 }
 
+/// A named way to make a tick's joint state.
+type JointCase = (&'static str, fn(u64) -> JointState);
+
 fn pipeline() -> Pipeline {
     let settings = design::pipeline_settings(&Config::default()).unwrap();
     Pipeline::new(&settings, f64::from(RATE_HZ)).unwrap()
@@ -97,7 +100,7 @@ fn assert_all_flagged(samples: &[TorqueSample], bit: u32, what: &str) {
 /// `angle_rad = NaN`).
 #[test]
 fn a_non_finite_angle_or_velocity_is_an_angle_fault() {
-    let bad: [(&str, fn(u64) -> JointState); 4] = [
+    let bad: [JointCase; 4] = [
         ("NaN angle", |t| joint(t, f64::NAN)),
         ("+inf angle", |t| joint(t, f64::INFINITY)),
         ("NaN velocity", |t| JointState {
@@ -184,7 +187,7 @@ fn an_angle_moving_faster_than_the_bound_is_an_angle_fault() {
 fn a_joint_state_on_another_clock_is_a_clock_skew() {
     // CLOCK_REALTIME in 2026 is about 1.8e18 ns; CLOCK_MONOTONIC is seconds to days.
     const REALTIME_NS: u64 = 1_798_000_000_000_000_000;
-    let skews: [(&str, fn(u64) -> JointState); 3] = [
+    let skews: [JointCase; 3] = [
         ("+1 h", |t| JointState {
             t_ns: joint(t, ANGLE_RAD).t_ns + 3_600_000_000_000,
             ..joint(t, ANGLE_RAD)
