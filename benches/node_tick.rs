@@ -70,6 +70,7 @@ impl Feeder {
             emg_frames: 1,
             joint_states: 1,
             missed_before: 0,
+            emg_over_budget: false,
         };
         *out = TorqueSample {
             seq: k,

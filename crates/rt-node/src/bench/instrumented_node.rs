@@ -56,6 +56,10 @@ impl<P: TickHandler> TickHandler for TimedTickHandler<P> {
         self.inputs_ns += monotonic_now_ns().saturating_sub(start_ns);
     }
 
+    fn wants_emg(&self, scheduled_ns: u64) -> bool {
+        self.inner.wants_emg(scheduled_ns)
+    }
+
     fn on_tick(&mut self, tick: &TickInfo, joint: Option<&JointState>, out: &mut TorqueSample) {
         let start_ns = monotonic_now_ns();
         self.inner.on_tick(tick, joint, out);
@@ -125,6 +129,7 @@ mod tests {
             emg_frames: 2,
             joint_states: 1,
             missed_before: 0,
+            emg_over_budget: false,
         };
         let mut out = TorqueSample::default();
         for _ in 0..3 {

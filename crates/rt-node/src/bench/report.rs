@@ -171,6 +171,7 @@ impl ProcessReport {
         report.add_counter("publish_errors", snapshot.publish_errors);
         report.add_counter("receive_errors", snapshot.receive_errors);
         report.add_counter("emg_frames", snapshot.emg_frames);
+        report.add_counter("emg_over_budget_ticks", snapshot.emg_over_budget_ticks);
         let pool = pool_stats();
         report.add_counter("rt_pool_allocations", pool.served);
         report.add_counter("rt_system_allocations", pool.fallbacks);

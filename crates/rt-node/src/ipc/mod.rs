@@ -4,7 +4,7 @@
 //!
 //! Everything here is set-up code: it allocates, touches the file system and may fail with an
 //! [`IpcError`] that names the service. The only calls meant for the 1 kHz thread are
-//! [`NotifyingPublisher::publish`] and [`InputSubscriber::receive_each`].
+//! [`NotifyingPublisher::publish`] and [`InputSubscriber`]'s receive calls.
 //!
 //! iceoryx2's `ipc::Service` ports are not `Send` (they share state through `Rc`), so a port is
 //! created on the thread that uses it: the real-time loop builds its own node and ports inside

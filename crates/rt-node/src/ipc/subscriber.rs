@@ -1,6 +1,7 @@
 //! A subscriber to one of the node's input services.
 
 use core::fmt::Debug;
+use core::ops::ControlFlow;
 
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ZeroCopySend;
@@ -15,6 +16,8 @@ pub struct ReceiveSummary {
     pub received: u32,
     /// Whether receiving stopped on an error (the rest stays queued for the next call).
     pub failed: bool,
+    /// Whether the callback asked to stop (the rest stays queued for the next call).
+    pub stopped: bool,
 }
 
 /// Subscriber of `T` on one service.
@@ -57,12 +60,27 @@ impl<T: Debug + ZeroCopySend + 'static> InputSubscriber<T> {
     /// never blocks. It allocates only while it connects a newly appeared publisher (mapping
     /// that publisher's data segment), which happens once per publisher start, not per sample.
     pub fn receive_each(&self, mut on_sample: impl FnMut(&T)) -> ReceiveSummary {
+        self.receive_until(|sample| {
+            on_sample(sample);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// As [`Self::receive_each`], but stops after a sample for which `on_sample` breaks: the
+    /// real-time loop bounds its work per tick this way, whatever a publisher sends.
+    pub fn receive_until(
+        &self,
+        mut on_sample: impl FnMut(&T) -> ControlFlow<()>,
+    ) -> ReceiveSummary {
         let mut summary = ReceiveSummary::default();
         loop {
             match self.subscriber.receive() {
                 Ok(Some(sample)) => {
-                    on_sample(&sample);
                     summary.received += 1;
+                    if on_sample(&sample).is_break() {
+                        summary.stopped = true;
+                        return summary;
+                    }
                 }
                 Ok(None) => return summary,
                 Err(_) => {
@@ -71,5 +89,11 @@ impl<T: Debug + ZeroCopySend + 'static> InputSubscriber<T> {
                 }
             }
         }
+    }
+
+    /// Whether samples are waiting (an error counts as none). Real-time use: like `receive`,
+    /// a look at the lock-free queue.
+    pub fn has_waiting(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(false)
     }
 }

@@ -46,8 +46,14 @@ impl TickHandler for LiveNode {
         self.pipeline.push_joint_state(state, monotonic_now_ns());
     }
 
+    fn wants_emg(&self, scheduled_ns: u64) -> bool {
+        // A comparison of the newest tick's time.
+        !self.pipeline.has_computed_through(scheduled_ns)
+    }
+
     fn on_tick(&mut self, tick: &TickInfo, _joint: Option<&JointState>, out: &mut TorqueSample) {
         // Arithmetic on the pipeline's own fields: staleness, clamping, the fail-safe policy.
+        self.pipeline.note_emg_backlog(tick.emg_over_budget);
         self.pipeline
             .sample_at(self.pipeline.latest(), tick.scheduled_ns, out);
         // Relaxed atomic store: no lock.

@@ -129,6 +129,15 @@ pub struct Pipeline {
     stream: Option<Stream>,
     joint_check: JointCheck,
     joints: JointHistory,
+    /// The newest frame's last sample is stamped later than its arrival by more than the clock
+    /// skew bound: the source's clock is not the receiver's (CLOCK_SKEW on its ticks).
+    emg_from_future: bool,
+    /// The live loop left EMG waiting in the latest tick, its budget used up (EMG_OVERFLOW).
+    emg_backlog: bool,
+    /// EmgFrames lost (gaps in `seq`) so far, and when the latest gap was seen (EMG_OVERFLOW
+    /// for the EMG timeout after it).
+    frames_lost: u64,
+    frame_loss_arrival_ns: Option<u64>,
     /// When EMG and joint states last arrived (the receiver's clock), ns.
     emg_arrival_ns: Option<u64>,
     joint_arrival_ns: Option<u64>,
@@ -170,6 +179,10 @@ impl Pipeline {
             envelope: [0.0; MAX_CHANNELS],
             faults: [FaultFlags::NONE; MAX_CHANNELS],
             stream_fault: false,
+            emg_from_future: false,
+            emg_backlog: false,
+            frames_lost: 0,
+            frame_loss_arrival_ns: None,
             stream: None,
             joint_check: JointCheck::new(settings.limits.joint),
             joints: JointHistory::default(),
@@ -214,6 +227,14 @@ impl Pipeline {
             return;
         }
         self.emg_arrival_ns = Some(arrival_ns);
+        self.emg_from_future = Self::last_sample_ns(frame, n_samples)
+            > u128::from(arrival_ns) + u128::from(self.limits.max_clock_skew_ns);
+        if let Some(missing) = self.stream.map(|s| s.frames_missing_before(frame)) {
+            if missing > 0 {
+                self.frames_lost += missing;
+                self.frame_loss_arrival_ns = Some(arrival_ns);
+            }
+        }
         self.follow_stream(frame);
         let Some(first_sample) = self.stream.map(|s| s.samples()) else {
             // No stream (a rate the filters cannot be designed for): nothing to filter.
@@ -254,6 +275,17 @@ impl Pipeline {
                 on_tick(&tick);
             }
         }
+    }
+
+    /// The stamp of `frame`'s last sample, ns (wide: a hostile stamp and rate cannot overflow).
+    fn last_sample_ns(frame: &EmgFrame, n_samples: usize) -> u128 {
+        let span_s = (n_samples - 1) as f64 / f64::from(frame.sample_rate_hz);
+        let span_ns = if span_s.is_finite() {
+            span_s * 1e9
+        } else {
+            0.0
+        };
+        u128::from(frame.t_ns) + span_ns as u128
     }
 
     /// Starts a new stream when this frame does not continue the current one (see
@@ -303,13 +335,16 @@ impl Pipeline {
                 if j.fault {
                     bits |= status::ANGLE_FAULT;
                 }
-                if self.is_skewed(j.delay_ns, completed.emg_t_ns) {
+                if self.emg_from_future || self.is_skewed(j.delay_ns, completed.emg_t_ns) {
                     bits |= status::CLOCK_SKEW;
                 }
                 j.state.angle_rad
             }
             None => {
                 bits |= status::ANGLE_STALE;
+                if self.emg_from_future {
+                    bits |= status::CLOCK_SKEW;
+                }
                 0.0
             }
         };
@@ -359,6 +394,23 @@ impl Pipeline {
         (emg_delay_ns - joint_delay_ns).unsigned_abs() > u128::from(self.limits.max_clock_skew_ns)
     }
 
+    /// Whether the newest completed tick is at or after `t_ns` (the live loop's tick time): the
+    /// EMG up to then is in.
+    pub fn has_computed_through(&self, t_ns: u64) -> bool {
+        self.latest.is_some_and(|tick| tick.t_ns >= t_ns)
+    }
+
+    /// Whether the live loop left EMG waiting in its latest tick (its budget used up): then
+    /// the estimate lags its input, EMG_OVERFLOW.
+    pub fn note_emg_backlog(&mut self, backlog: bool) {
+        self.emg_backlog = backlog;
+    }
+
+    /// EmgFrames lost so far (gaps in `seq`): dropped by a full queue, or by the source.
+    pub fn frames_lost(&self) -> u64 {
+        self.frames_lost
+    }
+
     /// The newest completed tick, if any.
     pub fn latest(&self) -> Option<&TickOutput> {
         self.latest.as_ref()
@@ -379,7 +431,8 @@ impl Pipeline {
     /// Staleness bits at `now_ns`, on the clock the arrivals were given in: EMG_STALE when no
     /// EMG frame arrived within the EMG timeout (or none ever, or no tick is complete yet, or the
     /// rate cannot be followed, or a frame broke the contract), ANGLE_STALE likewise for the
-    /// joint state; CHANNEL_FAULT while the stream cannot be followed.
+    /// joint state; CHANNEL_FAULT while the stream cannot be followed; EMG_OVERFLOW while the
+    /// live loop leaves EMG waiting, and for the EMG timeout after frames were lost.
     fn staleness_at(&self, now_ns: u64) -> u32 {
         let fresh = |arrival: Option<u64>, timeout_ns| {
             arrival.is_some_and(|t| now_ns.saturating_sub(t) <= timeout_ns)
@@ -393,6 +446,9 @@ impl Pipeline {
         }
         if self.stream_fault {
             bits |= status::CHANNEL_FAULT;
+        }
+        if self.emg_backlog || fresh(self.frame_loss_arrival_ns, self.limits.emg_timeout_ns) {
+            bits |= status::EMG_OVERFLOW;
         }
         if !fresh(self.joint_arrival_ns, self.limits.angle_timeout_ns) {
             bits |= status::ANGLE_STALE;

@@ -63,6 +63,17 @@ impl Stream {
         continues
     }
 
+    /// How many frames are missing between the newest one and `frame` (0: none, or `seq` went
+    /// backwards or leapt, a restarted source rather than lost frames).
+    pub(super) fn frames_missing_before(&self, frame: &EmgFrame) -> u64 {
+        let gap = frame.seq.wrapping_sub(self.last_frame_seq.wrapping_add(1));
+        if gap <= u64::from(u32::MAX) {
+            gap
+        } else {
+            0
+        }
+    }
+
     /// Samples filtered so far: the index of the next one.
     pub(super) fn samples(&self) -> u64 {
         self.samples

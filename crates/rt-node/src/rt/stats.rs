@@ -97,6 +97,8 @@ pub struct LoopStats {
     pub receive_errors: AtomicU64,
     /// EmgFrames handed to the pipeline.
     pub emg_frames: AtomicU64,
+    /// Ticks that used up their EMG budget with frames still waiting (EMG_OVERFLOW).
+    pub emg_over_budget_ticks: AtomicU64,
     /// JointStates received.
     pub joint_states: AtomicU64,
     /// Wake-up latency: actual wake-up minus scheduled time, ns, of every tick the loop slept
@@ -116,6 +118,7 @@ pub struct LoopStatsSnapshot {
     pub publish_errors: u64,
     pub receive_errors: u64,
     pub emg_frames: u64,
+    pub emg_over_budget_ticks: u64,
     pub joint_states: u64,
     /// 99th percentile of the work per tick (bucket upper edge), ns.
     pub compute_p99_ns: u64,
@@ -139,6 +142,7 @@ impl LoopStats {
             publish_errors: load(&self.publish_errors),
             receive_errors: load(&self.receive_errors),
             emg_frames: load(&self.emg_frames),
+            emg_over_budget_ticks: load(&self.emg_over_budget_ticks),
             joint_states: load(&self.joint_states),
             compute_p99_ns: self.compute_time.quantile_upper_ns(0.99).unwrap_or(0),
             compute_p999_ns: self.compute_time.quantile_upper_ns(0.999).unwrap_or(0),

@@ -5,6 +5,7 @@
 //! loop (never fails, never allocates from the system, takes no lock, logs nothing), then the
 //! pipeline is handed back by [`RtLoopHandle::stop`].
 
+use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -35,7 +36,20 @@ pub struct TickInfo {
     pub joint_states: u32,
     /// Ticks skipped right before this one after a stall (0 normally).
     pub missed_before: u64,
+    /// The tick used up its EMG budget ([`EMG_SAMPLES_PER_TICK`]) with frames still waiting:
+    /// EMG arrives faster than it is processed.
+    pub emg_over_budget: bool,
 }
+
+/// EMG samples per channel the loop hands to the pipeline in one tick at most (whole frames, so
+/// up to 31 more): a tick then ends on time whatever a publisher sends. A 10 kHz amplifier
+/// delivers 10 per tick, and after a stall [`TickHandler::wants_emg`] takes about a tick's
+/// worth for each overdue tick, so only a flood reaches the budget.
+pub const EMG_SAMPLES_PER_TICK: u32 = 64;
+
+/// Joint states taken in one call at most: the whole queue of `elbow/joint_state` (its
+/// subscriber buffer), so a flood of them cannot hold the tick either.
+const JOINT_STATES_PER_DRAIN: u32 = 256;
 
 /// The per-tick computation the loop drives: filters and model, supplied by the caller.
 ///
@@ -43,9 +57,17 @@ pub struct TickInfo {
 /// they cannot fail; problems become status bits in the sample. Construct (and allocate)
 /// everything before handing the pipeline to [`spawn_rt_loop`].
 pub trait TickHandler: Send + 'static {
-    /// Called for every EmgFrame waiting at the start of a tick, oldest first, read in place
-    /// in shared memory.
+    /// Called for EmgFrames waiting at the start of a tick, oldest first, read in place in
+    /// shared memory: the first one, then more while [`Self::wants_emg`] says so, up to
+    /// [`EMG_SAMPLES_PER_TICK`].
     fn on_emg_frame(&mut self, frame: &EmgFrame);
+
+    /// Whether the tick due at `scheduled_ns` wants another waiting EmgFrame. The live node
+    /// stops once it has computed up to the tick's own time, so that after a stall each overdue
+    /// tick takes the EMG of its own time rather than the first taking it all.
+    fn wants_emg(&self, _scheduled_ns: u64) -> bool {
+        true
+    }
 
     /// Called for every JointState received, oldest first: those waiting at the start of a
     /// tick, and before each EmgFrame those that arrived until that frame was taken, so that
@@ -273,18 +295,41 @@ fn run_ticks<P: TickHandler>(
         let mut joint_states: u32 = 0;
         let mut joint_failed = false;
         let mut drain_joint_states = |pipeline: &mut P| {
-            let joint = ports.joint_state.receive_each(|state| {
+            let mut taken = 0;
+            let joint = ports.joint_state.receive_until(|state| {
                 pipeline.on_joint_state(state);
                 latest_joint_state = Some(*state);
+                taken += 1;
+                if taken < JOINT_STATES_PER_DRAIN {
+                    ControlFlow::Continue(())
+                } else {
+                    ControlFlow::Break(())
+                }
             });
             joint_states += joint.received;
             joint_failed |= joint.failed;
         };
         drain_joint_states(pipeline);
-        let emg = ports.emg.receive_each(|frame| {
+        // The EMG, bounded: the frames the pipeline wants for this tick, within the budget.
+        let mut emg_samples: u32 = 0;
+        let mut over_budget = false;
+        let emg = ports.emg.receive_until(|frame| {
             drain_joint_states(pipeline);
             pipeline.on_emg_frame(frame);
+            // An empty frame counts as one sample: a flood of them is bounded too.
+            emg_samples += frame.n_samples.clamp(1, EMG_SAMPLES_PER_TICK);
+            over_budget = emg_samples >= EMG_SAMPLES_PER_TICK;
+            if over_budget || !pipeline.wants_emg(scheduled_ns) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
         });
+        // A look at the queue, only when the budget stopped the tick.
+        let emg_over_budget = over_budget && ports.emg.has_waiting();
+        if emg_over_budget {
+            stats.emg_over_budget_ticks.fetch_add(1, Ordering::Relaxed);
+        }
         stats
             .emg_frames
             .fetch_add(u64::from(emg.received), Ordering::Relaxed);
@@ -302,6 +347,7 @@ fn run_ticks<P: TickHandler>(
             emg_frames: emg.received,
             joint_states,
             missed_before,
+            emg_over_budget,
         };
         // A stack value, written once into shared memory by `publish`.
         let mut sample = TorqueSample {
