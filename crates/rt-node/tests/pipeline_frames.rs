@@ -1,5 +1,6 @@
 //! The pipeline as the live node drives it, fed frame by frame: a clean stream turns VALID after
-//! its warm-up, and a frame past the contract ends the stream as a fault (issue 15 #9). The
+//! its warm-up, a frame past the contract ends the stream as a fault (issue 15 #9), and a burst
+//! beyond the rail is a fault that leaves no trace in the torque once it clears (#4). The
 //! pipeline is built from the default configuration through `config::design`, as `run` builds it.
 
 use rt_node::config::{design, Config};
@@ -36,16 +37,22 @@ fn tick_inputs(tick: u64) -> (EmgFrame, JointState) {
     (frame, joint)
 }
 
-/// Feeds ticks `ticks` as the live node would (arrival = the tick's own time) and returns
-/// the sample published at the last one.
+/// Feeds one tick's inputs as the live node would (arrival = the tick's own time) and returns
+/// the sample published at it.
+fn step(pipeline: &mut Pipeline, frame: &EmgFrame, joint: &JointState) -> TorqueSample {
+    pipeline.push_joint_state(joint, frame.t_ns);
+    pipeline.push_frame(frame, frame.t_ns, |_| {});
+    let mut out = TorqueSample::default();
+    pipeline.sample_at(pipeline.latest(), frame.t_ns, &mut out);
+    out
+}
+
+/// Feeds ticks `ticks` and returns the sample published at the last one.
 fn run(pipeline: &mut Pipeline, ticks: std::ops::Range<u64>) -> TorqueSample {
     let mut out = TorqueSample::default();
     for tick in ticks {
         let (frame, joint) = tick_inputs(tick);
-        pipeline.push_joint_state(&joint, frame.t_ns);
-        pipeline.push_frame(&frame, frame.t_ns, |_| {});
-        out = TorqueSample::default();
-        pipeline.sample_at(pipeline.latest(), frame.t_ns, &mut out);
+        out = step(pipeline, &frame, &joint);
     }
     out
 }
@@ -90,6 +97,69 @@ fn a_frame_past_the_contract_ends_the_stream_as_a_fault() {
             0,
             "{:#x}",
             after.status
+        );
+    }
+}
+
+/// Issue 15 #4: ±1 V and ±1e30 V on every channel were VALID with every activation at 1, and
+/// after 0.5 s of ±1e30 V the filters rang for 2.7 s with a garbage torque marked VALID. Now
+/// a sample at or beyond the rail (`[faults] rail_v`, 10 mV by default) is CHANNEL_FAULT and
+/// restarts that channel's filters from a zero state; the fault holds 0.2 s after the last
+/// such sample, while the restarted filters settle. So no sample of the burst is VALID, and
+/// VALID returns within `RECOVERY_TICKS` of its end with the torque of a pipeline that only
+/// ever saw the sane signal, within `TORQUE_TOLERANCE_NM`.
+#[test]
+fn an_over_rail_burst_is_never_valid_and_valid_returns_only_with_a_sane_torque() {
+    // 0.5 s of burst after the warm-up, then 1.5 s of the sane signal again.
+    const BURST: std::ops::Range<u64> = 400..900;
+    const END: u64 = 2400;
+    // The 0.2 s hold, plus the up to 2 ticks a fault takes to leave the newest tick, plus a
+    // margin of 50 ms that is no timing (stream ticks are counted, not waited for).
+    const RECOVERY_TICKS: u64 = 250;
+    // The restarted envelope is within 2 % of the settled one after 150 ms (README, WARMUP);
+    // on this signal's torque of up to 6.7 N·m that is 0.13 N·m (0.11 measured). 0.25 N·m
+    // allows twice that, and is 200 times below the 54 N·m of the bug.
+    const TORQUE_TOLERANCE_NM: f64 = 0.25;
+    for amplitude in [1.0f32, 1e30] {
+        let (mut faulty, mut sane) = (pipeline(), pipeline());
+        let (mut first_valid_after, mut worst_nm, mut sane_peak_nm) = (None, 0.0f64, 0.0f64);
+        for tick in 0..END {
+            let (clean, joint) = tick_inputs(tick);
+            let mut frame = clean;
+            if BURST.contains(&tick) {
+                for (k, x) in frame.samples[..2 * MAX_CHANNELS].iter_mut().enumerate() {
+                    *x = if k % 2 == 0 { amplitude } else { -amplitude };
+                }
+            }
+            let out = step(&mut faulty, &frame, &joint);
+            let reference = step(&mut sane, &clean, &joint);
+            let valid = out.status & status::VALID != 0;
+            if BURST.contains(&tick) {
+                assert!(
+                    !valid,
+                    "±{amplitude:e} V, tick {tick}: VALID, {:#x}",
+                    out.status
+                );
+                assert_eq!(out.torque_nm, 0.0);
+            } else if tick >= BURST.end && valid {
+                first_valid_after.get_or_insert(tick);
+                worst_nm = worst_nm.max((out.torque_nm - reference.torque_nm).abs());
+                sane_peak_nm = sane_peak_nm.max(reference.torque_nm.abs());
+            }
+        }
+        eprintln!(
+            "±{amplitude:e} V: VALID again at tick {first_valid_after:?} (burst ended at {}), \
+             worst |torque - sane torque| {worst_nm:.4} N·m, sane |torque| up to {sane_peak_nm:.3} N·m",
+            BURST.end
+        );
+        let first = first_valid_after.expect("VALID never returned after the burst");
+        assert!(
+            first <= BURST.end + RECOVERY_TICKS,
+            "±{amplitude:e} V: VALID only at tick {first}"
+        );
+        assert!(
+            worst_nm <= TORQUE_TOLERANCE_NM,
+            "±{amplitude:e} V: a VALID torque {worst_nm} N·m off the sane one"
         );
     }
 }

@@ -365,7 +365,10 @@ fn run_group<T: Sample, const L: usize>(
     for (row, outputs) in rows.iter().zip(outputs) {
         let mut x = input.read(row);
         let faults = outputs.faults.group_mut::<L>(g);
-        detectors.check::<L>(g, &stages.thresholds, &mut x, faults);
+        if let Some(refused) = detectors.check::<L>(g, &stages.thresholds, &mut x, faults) {
+            cascade.restart(&refused);
+            envelope.restart(&refused);
+        }
         cascade.run(stages.cascade(), &mut x);
         for v in &mut x {
             *v = v.abs();

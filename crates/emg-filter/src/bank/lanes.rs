@@ -130,6 +130,10 @@ impl<T: Sample> Section<T> {
 pub(super) trait GroupSections<T: Sample, const L: usize> {
     /// Runs `x` through `sections`, in order, one state each.
     fn run(&mut self, sections: &[Section<T>], x: &mut [T; L]);
+
+    /// Zeroes every state of the lanes set in `lanes`: those channels' filters restart, as
+    /// [`SosFilter::reset`](crate::SosFilter::reset) restarts a [`ChannelChain`](crate::ChannelChain)'s.
+    fn restart(&mut self, lanes: &[bool; L]);
 }
 
 /// The states where they are kept between calls: a load and a store per section and row.
@@ -148,6 +152,25 @@ impl<T: Sample, const L: usize> GroupSections<T, L> for InPlace<'_, T> {
                 s2.group_mut::<L>(self.group),
                 x,
             );
+        }
+    }
+
+    #[inline(always)] // a call would take the states' address, and keep them out of registers
+    fn restart(&mut self, lanes: &[bool; L]) {
+        for state in self.states.iter_mut() {
+            for s in [&mut state.s1, &mut state.s2] {
+                zero_lanes(s.group_mut::<L>(self.group), lanes);
+            }
+        }
+    }
+}
+
+/// Sets the lanes of `values` that `lanes` marks to 0.
+#[inline(always)]
+fn zero_lanes<T: Sample, const L: usize>(values: &mut [T; L], lanes: &[bool; L]) {
+    for (v, &zero) in values.iter_mut().zip(lanes) {
+        if zero {
+            *v = T::zero();
         }
     }
 }
@@ -194,6 +217,13 @@ impl<T: Sample, const L: usize, const N: usize> GroupSections<T, L> for InRegist
             } else {
                 section.run_unit_outer::<L>(s1, s2, x);
             }
+        }
+    }
+
+    #[inline(always)] // a call would take the states' address, and keep them out of registers
+    fn restart(&mut self, lanes: &[bool; L]) {
+        for s in self.s1.iter_mut().chain(&mut self.s2) {
+            zero_lanes(s, lanes);
         }
     }
 }

@@ -4,7 +4,8 @@
 //! f32 and f64, for 1, 6 and 16 channels, one sample per call and in batches of rows (1, 7,
 //! 32 and 45, past the rows a call keeps), with and without a mains notch (the latter is the
 //! default chain, whose states the AVX-512 kernel keeps in registers) or a rail, at 2000 and
-//! 2148.1481 Hz, through NaN/Inf bursts, rail saturation, a flat line and missing channels.
+//! 2148.1481 Hz, through NaN/Inf bursts, samples at and beyond the rail (each restarts the
+//! channel's filters), a flat line and missing channels.
 
 use super::kernels::Kernel;
 use super::*;
@@ -74,8 +75,8 @@ impl Noise {
 }
 
 /// Raw volts of channel `c` at sample `n`: ~100 µV noise with, at times shifted per channel,
-/// a NaN/Inf burst, a stretch at the rail (and one that falls short of the saturation run),
-/// a flat line with sub-µV wiggle long enough to be flagged, and a 1 V spike.
+/// a NaN/Inf burst, a stretch beyond the rail and a shorter one at it, a flat line with sub-µV
+/// wiggle long enough to be flagged, and a 1 V spike.
 fn raw_v(c: usize, n: usize, noise: &mut Noise) -> f64 {
     let live = 1e-4 * noise.next() * (1.0 + 0.5 * (n as f64 * 0.003).sin());
     let shifted = |start: usize, step: usize| n.wrapping_sub(start + step * c);

@@ -152,7 +152,7 @@ impl core::error::Error for ChainError {}
 /// checked and logged.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StageOutput<T: Sample> {
-    /// The input after the fault check (NaN/Inf replaced by 0), volts.
+    /// The input after the fault check (0 for a refused sample: NaN/Inf or at the rail), volts.
     pub input: T,
     /// After the band-pass, volts.
     pub bandpassed: T,
@@ -257,10 +257,19 @@ impl<T: Sample> ChannelChain<T> {
         })
     }
 
-    /// Runs one raw sample (volts) through every stage. Never fails, never allocates.
+    /// Runs one raw sample (volts) through every stage. Never fails, never allocates. A
+    /// sample the fault check refuses restarts every filter from a zero state and is filtered
+    /// as 0, so that nothing of it stays in their states (see [`crate::faults`]).
     #[inline]
     pub fn process(&mut self, raw: T) -> StageOutput<T> {
-        let (input, faults) = self.detector.check(raw);
+        let (accepted, faults) = self.detector.check(raw);
+        let input = match accepted {
+            Some(x) => x,
+            None => {
+                self.restart_filters();
+                T::zero()
+            }
+        };
         let bandpassed = self.bandpass.process(input);
         let notched = self.notches[..self.notch_count]
             .iter_mut()
@@ -280,6 +289,15 @@ impl<T: Sample> ChannelChain<T> {
             excitation,
             faults,
         }
+    }
+
+    /// Zeroes the state of every filter, as at construction.
+    fn restart_filters(&mut self) {
+        self.bandpass.reset();
+        for notch in &mut self.notches[..self.notch_count] {
+            notch.reset();
+        }
+        self.envelope.reset();
     }
 
     /// Runs a block: `output[i]` receives the stages of `samples[i]`, exactly as
@@ -394,6 +412,50 @@ mod tests {
                 .process(1e-4 * sine(n, 80.0, 1000.0))
                 .envelope
                 .is_finite());
+        }
+    }
+
+    /// Issue 15 #4: 0.5 s of ±1e30 V left the filter states ringing for seconds. A sample at
+    /// or beyond the rail restarts the chain, so once the burst ends its outputs are bit for
+    /// bit those of a chain built at that moment; the flag holds `hold_s` past the burst,
+    /// while those zero-state filters settle, and then clears.
+    #[test]
+    fn an_over_rail_burst_restarts_the_filters_and_the_fault_holds_while_they_settle() {
+        let fs = 2000.0;
+        let config = ChainConfig {
+            faults: FaultConfig {
+                rail_v: Some(0.01),
+                ..FaultConfig::default()
+            },
+            ..ChainConfig::default()
+        };
+        let signal = |n: usize| 1e-3 * sine(n, 80.0, fs) * (1.0 + 0.5 * sine(n, 3.0, fs));
+        let mut sut = ChannelChain::<f64>::new(&config, fs).unwrap();
+        for n in 0..2000 {
+            assert!(sut.process(signal(n)).faults.is_empty(), "sample {n}");
+        }
+        for n in 0..1000 {
+            let stage = sut.process(if n % 2 == 0 { 1e30 } else { -1e30 });
+            assert!(
+                stage.faults.contains(FaultFlags::SATURATED),
+                "burst sample {n}"
+            );
+        }
+        let mut fresh = ChannelChain::<f64>::new(&config, fs).unwrap();
+        // hold_s = 0.2 s: 400 samples at 2 kHz.
+        let hold = 400;
+        for n in 0..2 * hold {
+            let (got, want) = (sut.process(signal(n)), fresh.process(signal(n)));
+            assert_eq!(
+                (got.bandpassed.to_bits(), got.envelope.to_bits()),
+                (want.bandpassed.to_bits(), want.envelope.to_bits()),
+                "sample {n} after the burst"
+            );
+            assert_eq!(
+                got.faults.contains(FaultFlags::SATURATED),
+                n < hold,
+                "sample {n}"
+            );
         }
     }
 

@@ -1,10 +1,17 @@
-//! Per-channel fault detection on raw samples: non-finite values, rail saturation and flat
-//! line (electrode off). Runs before the filters, so that a bad sample never enters their state.
+//! Per-channel fault detection on raw samples: non-finite values, samples at or beyond the
+//! rail, and flat line (electrode off). Runs before the filters, so that a bad sample never
+//! enters their state.
+//!
+//! A non-finite sample, or one at or beyond the rail, is *refused*: [`FaultDetector::check`]
+//! returns no value, and the chain restarts its filters from a zero state and filters 0 in
+//! its place. A value of 1e30 V in the filter states would otherwise ring for seconds after
+//! the signal is sane again (issue 15 #4); restarted, the filters carry no trace of it.
 //!
 //! Every flag follows one rule: it is set while its condition holds and stays set for
 //! `hold_s` (default 0.2 s) after the condition last held, because the band-pass and envelope
-//! filters still carry the disturbance for about that long (the 6 Hz envelope settles in
-//! roughly 0.15 s). With `hold_s = 0` a flag clears on the first good sample.
+//! filters still carry the disturbance for about that long: a flat line's, or the settling
+//! of filters restarted from a zero state (the 6 Hz envelope settles to 2 % in roughly
+//! 0.15 s, as at a stream's start). With `hold_s = 0` a flag clears on the first good sample.
 //!
 //! [`FaultDetector`] checks one channel; `detector_lanes` holds the detectors of every
 //! channel of a [`ChainBank`](crate::ChainBank) side by side, which flag alike.
@@ -23,9 +30,9 @@ pub struct FaultFlags(u8);
 impl FaultFlags {
     /// No fault.
     pub const NONE: Self = Self(0);
-    /// A NaN or ±Inf sample arrived (it was replaced by 0 before filtering).
+    /// A NaN or ±Inf sample arrived (refused: the filters restarted).
     pub const NON_FINITE: Self = Self(0x01);
-    /// |x| stayed at or above the amplifier rail for `saturation_samples` samples in a row.
+    /// A sample with |x| at or above the rail arrived (refused: the filters restarted).
     pub const SATURATED: Self = Self(0x02);
     /// Peak-to-peak variation stayed below `flat_ptp_v` for `flat_window_s` (electrode off).
     pub const FLAT: Self = Self(0x04);
@@ -67,11 +74,10 @@ impl BitOrAssign for FaultFlags {
 /// Thresholds of the fault detector. Times are converted to whole samples at construction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaultConfig {
-    /// Amplifier rail, volts: |x| ≥ rail counts as saturated. `None` disables the check
-    /// (the rail depends on the amplifier).
+    /// Rail, volts: a sample with |x| ≥ rail is SATURATED and refused. `None` disables the
+    /// check (the bound depends on the amplifier and on what it measures; the node sets a
+    /// physiological one).
     pub rail_v: Option<f64>,
-    /// Consecutive samples at the rail that raise SATURATED. Default 5.
-    pub saturation_samples: u32,
     /// Peak-to-peak bound, volts, below which a window counts as flat. Default 1 µV: sEMG
     /// baseline noise alone is a few µV RMS, so a connected electrode never stays below it.
     pub flat_ptp_v: f64,
@@ -85,7 +91,6 @@ impl Default for FaultConfig {
     fn default() -> Self {
         Self {
             rail_v: None,
-            saturation_samples: 5,
             flat_ptp_v: 1e-6,
             flat_window_s: 0.1,
             hold_s: 0.2,
@@ -101,8 +106,6 @@ pub enum FaultConfigError {
         /// The value given, volts.
         rail_v: f64,
     },
-    /// `saturation_samples` is 0.
-    ZeroSaturationSamples,
     /// `flat_ptp_v` is negative or not finite.
     InvalidFlatThreshold {
         /// The value given, volts.
@@ -123,9 +126,6 @@ impl fmt::Display for FaultConfigError {
                     f,
                     "faults.rail_v = {rail_v} V is not a positive finite number"
                 )
-            }
-            Self::ZeroSaturationSamples => {
-                write!(f, "faults.saturation_samples must be at least 1")
             }
             Self::InvalidFlatThreshold { flat_ptp_v } => {
                 write!(
@@ -171,7 +171,6 @@ impl HeldFlag {
 pub(crate) struct FaultThresholds<T: Sample> {
     /// |x| ≥ rail is at the rail; +∞ when no rail is configured.
     pub(crate) rail: T,
-    pub(crate) saturation_samples: u32,
     pub(crate) flat_ptp: T,
     pub(crate) flat_window: u32,
     pub(crate) hold: u32,
@@ -185,9 +184,6 @@ impl<T: Sample> FaultThresholds<T> {
             Some(r) if r.is_finite() && r > 0.0 => T::from_f64(r),
             Some(rail_v) => return Err(FaultConfigError::InvalidRail { rail_v }),
         };
-        if config.saturation_samples == 0 {
-            return Err(FaultConfigError::ZeroSaturationSamples);
-        }
         if !(config.flat_ptp_v.is_finite() && config.flat_ptp_v >= 0.0) {
             return Err(FaultConfigError::InvalidFlatThreshold {
                 flat_ptp_v: config.flat_ptp_v,
@@ -203,7 +199,6 @@ impl<T: Sample> FaultThresholds<T> {
         };
         Ok(Self {
             rail,
-            saturation_samples: config.saturation_samples,
             flat_ptp: T::from_f64(config.flat_ptp_v),
             flat_window: samples(config.flat_window_s, 2.0)?,
             hold: samples(config.hold_s, 0.0)?,
@@ -211,14 +206,14 @@ impl<T: Sample> FaultThresholds<T> {
     }
 }
 
-/// Per-channel detector: [`check`](Self::check) returns the sample to filter and the flags.
+/// Per-channel detector: [`check`](Self::check) returns the sample to filter (none for a
+/// refused one) and the flags.
 ///
 /// Flat line uses the current run of samples whose peak-to-peak stays below the bound: a sample
 /// that widens the run's range beyond it starts a new run. O(1) state, no buffer.
 #[derive(Clone, Copy, Debug)]
 pub struct FaultDetector<T: Sample> {
     thresholds: FaultThresholds<T>,
-    saturation_run: u32,
     flat_run: u32,
     flat_min: T,
     flat_max: T,
@@ -232,8 +227,8 @@ impl<T: Sample> FaultDetector<T> {
     ///
     /// # Errors
     ///
-    /// [`FaultConfigError`] for a non-positive rail, zero saturation samples, a negative flat
-    /// threshold, a flat window under 2 samples or a negative hold time.
+    /// [`FaultConfigError`] for a non-positive rail, a negative flat threshold, a flat window
+    /// under 2 samples or a negative hold time.
     pub fn new(config: &FaultConfig, fs_hz: f64) -> Result<Self, FaultConfigError> {
         FaultThresholds::new(config, fs_hz).map(Self::with_thresholds)
     }
@@ -242,7 +237,6 @@ impl<T: Sample> FaultDetector<T> {
     pub(crate) fn with_thresholds(thresholds: FaultThresholds<T>) -> Self {
         Self {
             thresholds,
-            saturation_run: 0,
             flat_run: 0,
             flat_min: T::zero(),
             flat_max: T::zero(),
@@ -252,23 +246,22 @@ impl<T: Sample> FaultDetector<T> {
         }
     }
 
-    /// Checks one raw sample: returns the value to filter (0 for NaN/Inf, else `x`) and the
-    /// flags now set. A non-finite sample leaves the saturation and flat trackers unchanged.
+    /// Checks one raw sample: returns `Some(x)` to filter, or `None` for a refused sample
+    /// (NaN/Inf, or |x| at or beyond the rail), and the flags now set. A non-finite sample
+    /// leaves the flat tracker unchanged.
     #[inline]
-    pub fn check(&mut self, x: T) -> (T, FaultFlags) {
+    pub fn check(&mut self, x: T) -> (Option<T>, FaultFlags) {
         let t = self.thresholds;
         let finite = x.is_finite();
+        let at_rail = finite && x.abs() >= t.rail;
         let mut flags = FaultFlags::NONE;
         if self.non_finite.update(!finite, t.hold) {
             flags |= FaultFlags::NON_FINITE;
         }
-        let clean = if finite { x } else { T::zero() };
+        if self.saturated.update(at_rail, t.hold) {
+            flags |= FaultFlags::SATURATED;
+        }
         if finite {
-            self.saturation_run = if x.abs() >= t.rail {
-                self.saturation_run.saturating_add(1)
-            } else {
-                0
-            };
             // Plain comparisons: x is finite here, so NaN-aware `min`/`max` would only cost.
             let lo = if x < self.flat_min { x } else { self.flat_min };
             let hi = if x > self.flat_max { x } else { self.flat_max };
@@ -282,16 +275,11 @@ impl<T: Sample> FaultDetector<T> {
                 self.flat_run = 1;
             }
         }
-        if self
-            .saturated
-            .update(self.saturation_run >= t.saturation_samples, t.hold)
-        {
-            flags |= FaultFlags::SATURATED;
-        }
         if self.flat.update(self.flat_run >= t.flat_window, t.hold) {
             flags |= FaultFlags::FLAT;
         }
-        (clean, flags)
+        let accepted = (finite && !at_rail).then_some(x);
+        (accepted, flags)
     }
 }
 
@@ -309,7 +297,6 @@ mod tests {
     fn config() -> FaultConfig {
         FaultConfig {
             rail_v: Some(0.01),
-            saturation_samples: 5,
             flat_ptp_v: 1e-6,
             flat_window_s: 0.1,
             hold_s: 0.02,
@@ -317,18 +304,20 @@ mod tests {
     }
 
     #[test]
-    fn nan_burst_is_replaced_flagged_and_cleared_after_the_hold() {
+    fn nan_burst_is_refused_flagged_and_cleared_after_the_hold() {
         let mut sut = FaultDetector::<f64>::new(&config(), FS).unwrap();
         for n in 0..100 {
-            assert_eq!(sut.check(live(n)), (live(n), FaultFlags::NONE));
+            assert_eq!(sut.check(live(n)), (Some(live(n)), FaultFlags::NONE));
         }
         for (i, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]
             .into_iter()
             .enumerate()
         {
-            let (clean, flags) = sut.check(bad);
-            assert_eq!(clean, 0.0, "bad sample {i} must be replaced by 0");
-            assert_eq!(flags, FaultFlags::NON_FINITE);
+            assert_eq!(
+                sut.check(bad),
+                (None, FaultFlags::NON_FINITE),
+                "bad sample {i}"
+            );
         }
         // hold_s = 0.02 s at 1 kHz: 20 more good samples keep the flag, the 21st clears it.
         for n in 0..20 {
@@ -338,25 +327,19 @@ mod tests {
     }
 
     #[test]
-    fn saturated_channel_is_flagged_after_n_samples_at_the_rail() {
+    fn a_sample_at_or_beyond_the_rail_is_refused_and_flagged_until_the_hold_ends() {
         let mut sut = FaultDetector::<f32>::new(&config(), FS).unwrap();
-        for n in 0..4 {
-            assert_eq!(
-                sut.check(-0.01).1,
-                FaultFlags::NONE,
-                "sample {n} of the run"
-            );
+        // Just below the rail is signal; the rail itself, beyond it, and 1e30 are not.
+        assert_eq!(sut.check(0.0099), (Some(0.0099), FaultFlags::NONE));
+        for bad in [-0.01, 0.0125, 1e30, -1e30] {
+            assert_eq!(sut.check(bad), (None, FaultFlags::SATURATED), "{bad} V");
         }
-        assert_eq!(sut.check(0.0125), (0.0125, FaultFlags::SATURATED));
+        // hold_s = 0.02 s at 1 kHz: 20 good samples keep the flag, the 21st clears it.
         for n in 0..20 {
-            assert!(sut.check(live(n) as f32).1.contains(FaultFlags::SATURATED));
+            let x = live(n) as f32;
+            assert_eq!(sut.check(x), (Some(x), FaultFlags::SATURATED), "sample {n}");
         }
         assert_eq!(sut.check(live(20) as f32).1, FaultFlags::NONE);
-        // Four samples at the rail then one below is no saturation.
-        for _ in 0..4 {
-            sut.check(0.02);
-        }
-        assert_eq!(sut.check(0.0).1, FaultFlags::NONE);
     }
 
     #[test]
@@ -388,10 +371,6 @@ mod tests {
         assert_eq!(
             with(|c| c.rail_v = Some(-1.0)),
             Err(FaultConfigError::InvalidRail { rail_v: -1.0 })
-        );
-        assert_eq!(
-            with(|c| c.saturation_samples = 0),
-            Err(FaultConfigError::ZeroSaturationSamples)
         );
         assert_eq!(
             with(|c| c.flat_window_s = 0.001),

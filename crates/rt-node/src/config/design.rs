@@ -1,5 +1,5 @@
-//! The one place where the configuration becomes the libraries' settings: `[filter]` →
-//! emg-filter's chain, `[activation]` → emg-filter's activation model, `[model]` and
+//! The one place where the configuration becomes the libraries' settings: `[faults]`,
+//! `[filter]` → emg-filter's chain, `[activation]` → emg-filter's activation model, `[model]` and
 //! `[subject]` → nms-core's model, `[channels]`/`[mvc]`/`[limits]` → the pipeline's settings,
 //! `[services]`/`[realtime]` → the 1 kHz loop's. The pipeline, `calibrate`, `simulate`,
 //! `validate` and the benchmark all go through it, so every way of running builds the same
@@ -14,15 +14,15 @@ use std::path::Path;
 
 use emg_filter::activation::TICK_S;
 use emg_filter::{
-    ActivationConfig, Band, ChainConfig, FilterSpec, FirstOrderParams, LloydBesierParams,
-    MvcNormalizer,
+    ActivationConfig, Band, ChainConfig, FaultConfig, FilterSpec, FirstOrderParams,
+    LloydBesierParams, MvcNormalizer,
 };
 use nms_core::{parse_elbow_muscles, ModelConfig, Muscle, MuscleParams, Preset, Tendon, N_MUSCLES};
 
 use super::ranges;
 use super::{
-    ActivationModelKind, ActivationSection, Config, FilterSection, ModelSection, PresetName,
-    Realtime, Services, Subject, TendonName,
+    ActivationModelKind, ActivationSection, Config, Faults, FilterSection, ModelSection,
+    PresetName, Realtime, Services, Subject, TendonName,
 };
 use crate::input_file;
 use crate::messages::MAX_CHANNELS;
@@ -73,6 +73,15 @@ pub fn chain_config(filter: &FilterSection) -> Result<ChainConfig, FilterSetting
         mvc_v: None,
         ..ChainConfig::default()
     })
+}
+
+/// The `[faults]` section as emg-filter's fault thresholds (the others keep emg-filter's
+/// defaults). Only the pipeline's chain is given them: the calibration reads no fault flags.
+pub fn fault_config(faults: &Faults) -> FaultConfig {
+    FaultConfig {
+        rail_v: Some(faults.rail_v),
+        ..FaultConfig::default()
+    }
 }
 
 /// The `[activation]` section as emg-filter's activation model. The electromechanical delay
@@ -185,6 +194,7 @@ pub fn subject_model(config: &Config) -> anyhow::Result<ModelConfig> {
 /// the calibration both start here, so `run`, `offline`, the benchmark and `calibrate` refuse
 /// the same layers.
 pub fn check_ranges(config: &Config) -> anyhow::Result<()> {
+    ranges::RAIL_V.check(config.faults.rail_v)?;
     let f = &config.filter;
     ranges::BANDPASS_ORDER.check(f.bandpass.order.into())?;
     ranges::BANDPASS_LOW_HZ.check(f.bandpass.low_hz)?;
@@ -217,7 +227,10 @@ pub fn check_ranges(config: &Config) -> anyhow::Result<()> {
 /// Everything the pipeline needs, each value checked against its range with the key at fault.
 pub fn pipeline_settings(config: &Config) -> anyhow::Result<PipelineSettings> {
     check_ranges(config)?;
-    let chain = chain_config(&config.filter)?;
+    let chain = ChainConfig {
+        faults: fault_config(&config.faults),
+        ..chain_config(&config.filter)?
+    };
     let channels = config.channels.to_array();
     let mut muscle_channel = [0; N_MUSCLES];
     for (m, &c) in channels.iter().enumerate() {
@@ -358,6 +371,9 @@ mod tests {
     #[test]
     fn every_number_outside_its_range_is_refused_with_the_key_and_the_range() {
         let cases = [
+            ("[faults]\nrail_v = 0.0", "[faults] rail_v = 0: must be within [0.001, 10] V"),
+            ("[faults]\nrail_v = 1e30", "[faults] rail_v = 1e30: must be within [0.001, 10] V"),
+            ("[faults]\nrail_v = nan", "[faults] rail_v = NaN: must be within [0.001, 10] V"),
             ("[filter.bandpass]\norder = 0", "[filter] bandpass.order = 0: must be within [1, 8]"),
             ("[filter.bandpass]\nlow_hz = nan", "[filter] bandpass.low_hz = NaN: must be within (0, 5000) Hz"),
             ("[filter.bandpass]\nhigh_hz = -450.0", "[filter] bandpass.high_hz = -450: must be within (0, 5000) Hz"),
@@ -408,7 +424,8 @@ mod tests {
     /// The ends that belong to a range, and the `[mvc]` 0 that marks "never measured", pass.
     #[test]
     fn the_ends_of_each_range_and_an_unmeasured_mvc_pass() {
-        let layer = "[filter]\nbandpass = { order = 8, low_hz = 0.5, high_hz = 4999.0 }\n\
+        let layer = "[faults]\nrail_v = 10.0\n\
+                     [filter]\nbandpass = { order = 8, low_hz = 0.5, high_hz = 4999.0 }\n\
                      envelope = { order = 1, cutoff_hz = 6.0 }\n\
                      notch = { enabled = true, mains_hz = 60.0, harmonics = 8, width_hz = 100.0 }\n\
                      [mvc]\nBRA = 0.0\nTRIlong = 10.0\n\

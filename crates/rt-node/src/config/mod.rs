@@ -71,6 +71,14 @@ pub struct Services {
     pub torque: String,
 }
 
+/// The `[faults]` section: the checks of every raw sample before the filters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// |x| at or beyond this, volts, is CHANNEL_FAULT and restarts that channel's filters.
+    pub rail_v: f64,
+}
+
 /// A Butterworth band-pass (scipy semantics: `order` is per edge, so 2·order poles).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -301,6 +309,7 @@ pub struct Markers {
 pub struct Config {
     pub services: Services,
     pub channels: PerMuscle<u32>,
+    pub faults: Faults,
     pub filter: FilterSection,
     pub mvc: PerMuscle<f64>,
     pub activation: ActivationSection,

@@ -119,6 +119,10 @@ impl fmt::Display for Range {
     }
 }
 
+/// From 1 mV, which strong contractions exceed at the electrode (up to ±5 mV), to 10 V, an
+/// amplifier's whole output swing (a driver that publishes amplified volts).
+pub const RAIL_V: Range = Range::new("[faults] rail_v", Closed(0.001), Closed(10.0), " V");
+
 /// Every frequency of the chain is below Nyquist at the highest rate emg-filter accepts.
 const MAX_FREQUENCY_HZ: End = Open(MAX_SAMPLE_RATE_HZ / 2.0);
 
@@ -221,7 +225,8 @@ pub const TORQUE_LIMIT_NM: Range =
 pub const WARMUP_MS: Range = Range::new("[limits] warmup_ms", Closed(0.0), Closed(10_000.0), " ms");
 
 /// Every range, in `config/default.toml`'s order.
-pub const ALL: [Range; 22] = [
+pub const ALL: [Range; 23] = [
+    RAIL_V,
     BANDPASS_ORDER,
     BANDPASS_LOW_HZ,
     BANDPASS_HIGH_HZ,
