@@ -11,11 +11,13 @@ use crate::ipc::{cleanup_dead_nodes, create_node};
 use crate::messages::status_names;
 use crate::rt::stats::LoopStats;
 
-/// Runs until SIGINT or SIGTERM, or until `finished()` says the loop has ended by itself.
+/// Runs until SIGINT or SIGTERM, or until `finished()` says the loop has ended by itself;
+/// calls `each_second` after each status line.
 pub fn supervise(
     stats: &LoopStats,
     last_status: &AtomicU32,
     finished: impl Fn() -> bool,
+    mut each_second: impl FnMut(),
 ) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -45,6 +47,7 @@ pub fn supervise(
                         status_names(last_status.load(Ordering::Relaxed)),
                     );
                     previous_ticks = ticks;
+                    each_second();
                     cleanup_dead_nodes(&cleaner);
                     if finished() {
                         break;

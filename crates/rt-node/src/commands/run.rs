@@ -13,6 +13,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let (node, loop_config) = design::live_node(&config)?;
     init_logging();
     let last_status = node.last_status();
+    let mut stream_rate = node.stream_rate_watch();
     let handle = spawn_rt_loop(loop_config, node)?;
     tracing::info!(
         "publishing {} at 1 kHz from {} and {}",
@@ -21,7 +22,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         config.services.joint_state
     );
     let stats = handle.stats().clone();
-    supervise(&stats, &last_status, || handle.is_finished())?;
+    let emg_service = &config.services.emg;
+    let say_refused_rate = || {
+        if let Some(refusal) = stream_rate.new_refusal() {
+            tracing::warn!("{emg_service}: {refusal}");
+        }
+    };
+    supervise(
+        &stats,
+        &last_status,
+        || handle.is_finished(),
+        say_refused_rate,
+    )?;
     handle.stop()?;
     println!(
         "rt-node stopped: ticks {}, missed {}, overruns {}, publish drops {}",

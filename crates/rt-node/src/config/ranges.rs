@@ -5,8 +5,9 @@
 //! what it writes is always accepted. README.md and `config/default.toml` list every range
 //! (a test checks the README against [`ALL`]).
 //!
-//! The limits that depend on the stream's sample rate (a cut-off below Nyquist, band edges
-//! that increase) are emg-filter's to check; the ranges here hold at every rate it accepts.
+//! The limits that depend on the stream's sample rate (a cut-off below Nyquist) and band
+//! edges that increase are emg-filter's to check; the ranges here hold at every rate it
+//! accepts. `run` checks the rate when a stream starts (`pipeline::live`).
 
 use std::fmt;
 
