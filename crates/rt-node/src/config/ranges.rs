@@ -5,8 +5,9 @@
 //! what it writes is always accepted. README.md and `config/default.toml` list every range
 //! (a test checks the README against [`ALL`]).
 //!
-//! The limits that depend on the stream's sample rate (a cut-off below Nyquist, band edges
-//! that increase) are emg-filter's to check; the ranges here hold at every rate it accepts.
+//! The limits that depend on the stream's sample rate (a cut-off below Nyquist) and band
+//! edges that increase are emg-filter's to check; the ranges here hold at every rate it
+//! accepts. `run` checks the rate when a stream starts (`pipeline::live`).
 
 use std::fmt;
 
@@ -118,6 +119,10 @@ impl fmt::Display for Range {
         Ok(())
     }
 }
+
+/// From 1 mV, which strong contractions exceed at the electrode (up to ±5 mV), to 10 V, an
+/// amplifier's whole output swing (a driver that publishes amplified volts).
+pub const RAIL_V: Range = Range::new("[faults] rail_v", Closed(0.001), Closed(10.0), " V");
 
 /// Every frequency of the chain is below Nyquist at the highest rate emg-filter accepts.
 const MAX_FREQUENCY_HZ: End = Open(MAX_SAMPLE_RATE_HZ / 2.0);
@@ -241,7 +246,8 @@ pub const MAX_CLOCK_SKEW_MS: Range = Range::new(
 );
 
 /// Every range, in `config/default.toml`'s order.
-pub const ALL: [Range; 26] = [
+pub const ALL: [Range; 27] = [
+    RAIL_V,
     BANDPASS_ORDER,
     BANDPASS_LOW_HZ,
     BANDPASS_HIGH_HZ,
