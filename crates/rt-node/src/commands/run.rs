@@ -14,6 +14,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     init_logging();
     let last_status = node.last_status();
     let mut stream_rate = node.stream_rate_watch();
+    let mut status_watch = node.status_watch();
     let handle = spawn_rt_loop(loop_config, node)?;
     tracing::info!(
         "publishing {} at 1 kHz from {} and {}",
@@ -23,16 +24,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     );
     let stats = handle.stats().clone();
     let emg_service = &config.services.emg;
-    let say_refused_rate = || {
+    let say_what_changed = || {
         if let Some(refusal) = stream_rate.new_refusal() {
             tracing::warn!("{emg_service}: {refusal}");
+        }
+        for line in status_watch.changes() {
+            tracing::warn!("{line}");
         }
     };
     supervise(
         &stats,
         &last_status,
         || handle.is_finished(),
-        say_refused_rate,
+        say_what_changed,
     )?;
     handle.stop()?;
     println!(

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use emg_filter::{ChainBank, ChainConfig, TickClock, MAX_SAMPLE_RATE_HZ};
 
+use super::status_watch::{StatusCauses, StatusWatch};
 use super::{Pipeline, PipelineSettings};
 use crate::messages::{EmgFrame, JointState, TorqueSample};
 use crate::rt::clock::monotonic_now_ns;
@@ -27,6 +28,8 @@ pub struct LiveNode {
     last_status: Arc<AtomicU32>,
     /// `f32::to_bits` of the newest frame's `sample_rate_hz`; 0 before the first frame.
     stream_rate: Arc<AtomicU32>,
+    /// What the control plane says, once, about why samples are not VALID.
+    causes: Arc<StatusCauses>,
 }
 
 impl LiveNode {
@@ -38,7 +41,13 @@ impl LiveNode {
             chain: settings.chain,
             last_status: Arc::new(AtomicU32::new(0)),
             stream_rate: Arc::new(AtomicU32::new(0)),
+            causes: Arc::default(),
         })
+    }
+
+    /// The control plane's view of why samples are not VALID.
+    pub fn status_watch(&self) -> StatusWatch {
+        StatusWatch::new(self.causes.clone())
     }
 
     /// The status word of the newest published sample, for the once-a-second status line.
@@ -78,11 +87,18 @@ impl TickHandler for LiveNode {
 
     fn on_tick(&mut self, tick: &TickInfo, _joint: Option<&JointState>, out: &mut TorqueSample) {
         // Arithmetic on the pipeline's own fields: staleness, clamping, the fail-safe policy.
-        self.pipeline.note_emg_backlog(tick.emg_over_budget);
+        self.pipeline
+            .note_emg_backlog(tick.emg_over_budget, tick.scheduled_ns);
         self.pipeline
             .sample_at(self.pipeline.latest(), tick.scheduled_ns, out);
-        // Relaxed atomic store: no lock.
+        // Relaxed atomic stores and ORs: no lock.
         self.last_status.store(out.status, Ordering::Relaxed);
+        self.causes.record(
+            out.status,
+            self.pipeline.latest().map_or(0, |t| t.fault_channels),
+            self.pipeline.stream_starts(),
+            self.pipeline.frames_lost(),
+        );
     }
 }
 

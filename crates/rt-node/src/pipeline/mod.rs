@@ -33,6 +33,7 @@ pub mod fail_safe;
 mod joint_check;
 mod joint_history;
 pub mod live;
+pub mod status_watch;
 mod stream;
 
 use delay::ExcitationDelay;
@@ -97,6 +98,8 @@ pub struct TickOutput {
     /// Status bits known at the tick: CHANNEL_FAULT, NOT_NORMALIZED, WARMUP, ANGLE_STALE (no
     /// joint state yet), ANGLE_FAULT, CLOCK_SKEW. Staleness at publication time is added by [`Pipeline::sample_at`].
     pub status: u32,
+    /// The mapped channels with a fault in this tick, bit c for channel c.
+    pub fault_channels: u32,
     /// Normalised envelope u per muscle, before the activation mapping.
     pub excitation: [f64; N_MUSCLES],
     pub activation: [f64; N_MUSCLES],
@@ -132,12 +135,15 @@ pub struct Pipeline {
     /// The newest frame's last sample is stamped later than its arrival by more than the clock
     /// skew bound: the source's clock is not the receiver's (CLOCK_SKEW on its ticks).
     emg_from_future: bool,
-    /// The live loop left EMG waiting in the latest tick, its budget used up (EMG_OVERFLOW).
-    emg_backlog: bool,
+    /// Since when (the receiver's clock) the live loop has left EMG waiting at every tick, its
+    /// budget used up: EMG_OVERFLOW once that lasts the EMG timeout.
+    emg_backlog_since_ns: Option<u64>,
     /// EmgFrames lost (gaps in `seq`) so far, and when the latest gap was seen (EMG_OVERFLOW
     /// for the EMG timeout after it).
     frames_lost: u64,
     frame_loss_arrival_ns: Option<u64>,
+    /// Streams started so far.
+    stream_starts: u64,
     /// When EMG and joint states last arrived (the receiver's clock), ns.
     emg_arrival_ns: Option<u64>,
     joint_arrival_ns: Option<u64>,
@@ -180,9 +186,10 @@ impl Pipeline {
             faults: [FaultFlags::NONE; MAX_CHANNELS],
             stream_fault: false,
             emg_from_future: false,
-            emg_backlog: false,
+            emg_backlog_since_ns: None,
             frames_lost: 0,
             frame_loss_arrival_ns: None,
+            stream_starts: 0,
             stream: None,
             joint_check: JointCheck::new(settings.limits.joint),
             joints: JointHistory::default(),
@@ -307,6 +314,7 @@ impl Pipeline {
                 self.bank = bank;
                 self.stream_fault = false;
                 self.stream = Some(Stream::start(frame, clock));
+                self.stream_starts += 1;
             }
             _ => {
                 // A rate the filters cannot be designed for: keep no stream, flag every tick.
@@ -350,10 +358,12 @@ impl Pipeline {
         };
         let mut excitation = [0.0; N_MUSCLES];
         let mut activation = [0.0; N_MUSCLES];
+        let mut fault_channels = 0;
         for m in 0..N_MUSCLES {
             let c = self.muscle_channel[m];
             if !self.faults[c].is_empty() {
                 bits |= status::CHANNEL_FAULT;
+                fault_channels |= 1 << c;
             }
             excitation[m] = match &self.mvc[m] {
                 Some(mvc) => mvc.normalize(self.envelope[c]),
@@ -375,6 +385,7 @@ impl Pipeline {
             flexor_torque_nm: model.flexor_torque_nm,
             extensor_torque_nm: model.extensor_torque_nm,
             status: bits,
+            fault_channels,
             excitation,
             activation,
             force_n: model.muscles.map(|m| m.force_n),
@@ -400,15 +411,26 @@ impl Pipeline {
         self.latest.is_some_and(|tick| tick.t_ns >= t_ns)
     }
 
-    /// Whether the live loop left EMG waiting in its latest tick (its budget used up): then
-    /// the estimate lags its input, EMG_OVERFLOW.
-    pub fn note_emg_backlog(&mut self, backlog: bool) {
-        self.emg_backlog = backlog;
+    /// Whether the live loop left EMG waiting in its tick at `now_ns` (its budget used up). A
+    /// bursty source's chunk drains within a few ticks; EMG still waiting after the EMG
+    /// timeout means the estimate lags its input by more than staleness allows: EMG_OVERFLOW.
+    pub fn note_emg_backlog(&mut self, backlog: bool, now_ns: u64) {
+        self.emg_backlog_since_ns = match (backlog, self.emg_backlog_since_ns) {
+            (false, _) => None,
+            (true, None) => Some(now_ns),
+            (true, since) => since,
+        };
     }
 
     /// EmgFrames lost so far (gaps in `seq`): dropped by a full queue, or by the source.
     pub fn frames_lost(&self) -> u64 {
         self.frames_lost
+    }
+
+    /// Streams started so far: more than one means the source restarted, lost frames or
+    /// jumped in rate or stamps.
+    pub fn stream_starts(&self) -> u64 {
+        self.stream_starts
     }
 
     /// The newest completed tick, if any.
@@ -432,7 +454,8 @@ impl Pipeline {
     /// EMG frame arrived within the EMG timeout (or none ever, or no tick is complete yet, or the
     /// rate cannot be followed, or a frame broke the contract), ANGLE_STALE likewise for the
     /// joint state; CHANNEL_FAULT while the stream cannot be followed; EMG_OVERFLOW while the
-    /// live loop leaves EMG waiting, and for the EMG timeout after frames were lost.
+    /// live loop has left EMG waiting for the EMG timeout, and for the EMG timeout after frames
+    /// were lost.
     fn staleness_at(&self, now_ns: u64) -> u32 {
         let fresh = |arrival: Option<u64>, timeout_ns| {
             arrival.is_some_and(|t| now_ns.saturating_sub(t) <= timeout_ns)
@@ -447,7 +470,10 @@ impl Pipeline {
         if self.stream_fault {
             bits |= status::CHANNEL_FAULT;
         }
-        if self.emg_backlog || fresh(self.frame_loss_arrival_ns, self.limits.emg_timeout_ns) {
+        let backlog_too_long = self
+            .emg_backlog_since_ns
+            .is_some_and(|since| now_ns.saturating_sub(since) >= self.limits.emg_timeout_ns);
+        if backlog_too_long || fresh(self.frame_loss_arrival_ns, self.limits.emg_timeout_ns) {
             bits |= status::EMG_OVERFLOW;
         }
         if !fresh(self.joint_arrival_ns, self.limits.angle_timeout_ns) {

@@ -44,7 +44,8 @@ pub struct TickInfo {
 /// EMG samples per channel the loop hands to the pipeline in one tick at most (whole frames, so
 /// up to 31 more): a tick then ends on time whatever a publisher sends. A 10 kHz amplifier
 /// delivers 10 per tick, and after a stall [`TickHandler::wants_emg`] takes about a tick's
-/// worth for each overdue tick, so only a flood reaches the budget.
+/// worth for each overdue tick, so only a source's burst reaches the budget (drained over the
+/// next ticks) or a flood (which never drains).
 pub const EMG_SAMPLES_PER_TICK: u32 = 64;
 
 /// Joint states taken in one call at most: the whole queue of `elbow/joint_state` (its
