@@ -92,28 +92,33 @@ fn a_second_publisher_on_the_torque_service_is_refused_clearly() {
 }
 
 #[test]
-fn a_second_publisher_is_refused_even_on_a_service_created_with_room_for_more() {
+fn a_service_created_with_room_for_more_publishers_is_refused_before_the_node_publishes() {
     // A tool (or a Python script using open_or_create) created the service first, admitting
-    // four publishers; the node must still refuse to be the second.
+    // four publishers: a second process could publish beside the node, so the node must not
+    // start on it at all (issue 15 #5).
     let config = ipc_support::loop_config("second_publisher_roomy");
     let (node, _) = create_node("rt-node-test-creator").unwrap();
     let roomy = ServiceSettings {
         max_publishers: 4,
         ..ServiceSettings::TORQUE
     };
-    let _service =
+    let service =
         open_or_create_pubsub::<TorqueSample>(&node, &config.torque_service, &roomy).unwrap();
-    let first = spawn_rt_loop(config.clone(), ipc_support::SeqTorque).unwrap();
-    let second = spawn_rt_loop(config.clone(), ipc_support::SeqTorque);
-    assert!(
-        matches!(
-            second,
-            Err(RtLoopError::Ipc(IpcError::AlreadyPublished { .. }))
-        ),
-        "a second publisher was not refused: {:?}",
-        second.err()
-    );
-    first.stop().unwrap();
+    let refused = spawn_rt_loop(config.clone(), ipc_support::SeqTorque);
+    match refused {
+        Err(RtLoopError::Ipc(IpcError::Settings { mismatch, .. })) => {
+            assert_eq!(
+                (
+                    mismatch.setting,
+                    mismatch.found.as_str(),
+                    mismatch.needed.as_str()
+                ),
+                ("max_publishers", "4", "1")
+            )
+        }
+        other => panic!("the roomy service was not refused: {:?}", other.err()),
+    }
+    assert_eq!(service.dynamic_config().number_of_publishers(), 0);
 }
 
 #[test]

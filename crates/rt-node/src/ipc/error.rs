@@ -2,6 +2,7 @@
 //! the real-time publish call (a `Copy` enum, so the 1 kHz thread can count it without
 //! allocating).
 
+use super::SettingMismatch;
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::notifier::NotifierCreateError;
 use iceoryx2::port::publisher::PublisherCreateError;
@@ -31,6 +32,18 @@ pub enum IpcError {
     PayloadMismatch {
         service: String,
         payload: &'static str,
+    },
+    /// An existing service was created (by another process) with settings the node would not
+    /// have chosen: it could let a second publisher forge samples, or drop or hold back data.
+    #[error(
+        "service {service} has {mismatch}: another process created it first, with settings of \
+         its own; stop the processes holding it open (pids {held_by:?}), see SECURITY.md"
+    )]
+    Settings {
+        service: String,
+        mismatch: SettingMismatch,
+        /// Pids of the other live processes that have the service open.
+        held_by: Vec<i32>,
     },
     /// An existing service could not be opened.
     #[error("cannot open service {service}: {reason:?}")]

@@ -14,13 +14,15 @@ mod error;
 mod node;
 mod publisher;
 mod service;
+mod settings;
 mod source_publishers;
 mod subscriber;
 
 pub use error::{IpcError, PublishError};
 pub use node::{cleanup_dead_nodes, create_node, DeadNodeCleanup};
 pub use publisher::{NotifyingPublisher, PublisherRole};
-pub use service::{open_or_create_event, open_or_create_pubsub, ServiceSettings};
+pub use service::{open_or_create_event, open_or_create_pubsub};
+pub use settings::{ServiceSettings, SettingMismatch};
 pub use source_publishers::SourcePublishers;
 pub use subscriber::{InputSubscriber, ReceiveSummary};
 

@@ -6,14 +6,15 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::prelude::{PortFactory as _, ZeroCopySend};
 
-use super::service::{open_or_create_event, open_or_create_pubsub, ServiceSettings};
-use super::{Ipc, IpcError, IpcNode, PublishError};
+use super::service::{open_or_create_event, open_or_create_pubsub};
+use super::{Ipc, IpcError, IpcNode, PublishError, ServiceSettings};
 
 /// Whether other publishers may share the service.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PublisherRole {
     /// The only publisher (rt-node on `elbow/torque`): a second one is refused with
-    /// [`IpcError::AlreadyPublished`], even on a service created by someone else with room for more.
+    /// [`IpcError::AlreadyPublished`]. (A service with room for more is refused before that,
+    /// by [`ServiceSettings::verify`].)
     Exclusive,
     /// One of possibly several publishers, up to what the service admits.
     Shared,

@@ -1,52 +1,19 @@
 //! Opening or creating the publish-subscribe services and their same-named event services.
+//!
+//! An existing service is used only if it has the settings the node would have created it with
+//! ([`ServiceSettings::verify`]), so that whoever starts first (a subscriber, a tool, another
+//! user's process) cannot change how the node's data flows.
 
 use core::fmt::Debug;
 
-use iceoryx2::prelude::{ServiceName, ZeroCopySend};
+use iceoryx2::node::{NodeState, NodeView as _};
+use iceoryx2::prelude::{CallbackProgression, PortFactory as _, ServiceName, ZeroCopySend};
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeCreateError, PublishSubscribeOpenError,
 };
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use super::{Ipc, IpcError, IpcNode};
-
-/// Quality-of-service settings a service is created with. An existing service is opened as it
-/// is (whoever created it first decided), so that a subscriber started before the node, or a
-/// tool with other defaults, never makes the node fail to start; only the payload type must match.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ServiceSettings {
-    /// Publishers the service admits; 1 makes a second publisher fail to start.
-    pub max_publishers: usize,
-    /// Samples each subscriber can queue before the oldest is overwritten.
-    pub subscriber_max_buffer_size: usize,
-    /// Subscribers the service admits.
-    pub max_subscribers: usize,
-}
-
-impl ServiceSettings {
-    /// `emg/raw`: one amplifier driver or replay, a few recorders; up to 256 frames queued, i.e.
-    /// at least 256 ms of EMG at one frame per millisecond: a lost frame restarts the node's
-    /// stream (filters from zero, WARMUP), so the queue rides out the stalls of a shared machine.
-    pub const EMG: Self = Self {
-        max_publishers: 1,
-        subscriber_max_buffer_size: 256,
-        max_subscribers: 8,
-    };
-    /// `elbow/joint_state`: the node picks, per tick, the newest state stamped at or before the
-    /// tick, and a recorder keeps every one; 256 covers a 1 kHz encoder across a long stall.
-    pub const JOINT_STATE: Self = Self {
-        max_publishers: 1,
-        subscriber_max_buffer_size: 256,
-        max_subscribers: 8,
-    };
-    /// `elbow/torque`: exactly one rt-node; each subscriber may lag up to 256 ms (a Python
-    /// script, a recorder flushing to disk) before it loses samples.
-    pub const TORQUE: Self = Self {
-        max_publishers: 1,
-        subscriber_max_buffer_size: 256,
-        max_subscribers: 16,
-    };
-}
+use super::{Ipc, IpcError, IpcNode, ServiceSettings};
 
 pub(super) fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     ServiceName::new(name).map_err(|_| IpcError::InvalidName {
@@ -57,8 +24,52 @@ pub(super) fn service_name(name: &str) -> Result<ServiceName, IpcError> {
 /// How often open-then-create is retried when another process races us creating the service.
 const OPEN_OR_CREATE_ATTEMPTS: usize = 20;
 
-/// Opens the publish-subscribe service `name` carrying `T`, or creates it with `settings`.
+/// Opens the publish-subscribe service `name` carrying `T`, or creates it with `settings`, and
+/// refuses it ([`IpcError::Settings`]) if it was created with other settings.
 pub fn open_or_create_pubsub<T>(
+    node: &IpcNode,
+    name: &str,
+    settings: &ServiceSettings,
+) -> Result<publish_subscribe::PortFactory<Ipc, T, ()>, IpcError>
+where
+    T: Debug + ZeroCopySend + 'static,
+{
+    let factory = open_or_create_unchecked::<T>(node, name, settings)?;
+    match settings.verify::<T>(factory.static_config()) {
+        Ok(()) => Ok(factory),
+        Err(mismatch) => Err(IpcError::Settings {
+            service: name.to_owned(),
+            mismatch,
+            held_by: other_processes_holding(&factory),
+        }),
+    }
+}
+
+/// Pids of the live processes other than this one that have the service open: whoever created
+/// it with other settings, or keeps it alive since.
+fn other_processes_holding<T>(factory: &publish_subscribe::PortFactory<Ipc, T, ()>) -> Vec<i32>
+where
+    T: Debug + ZeroCopySend + 'static,
+{
+    let own = std::process::id() as i32;
+    let mut pids = Vec::new();
+    // A hint only: if the nodes cannot be listed, the error names no pid.
+    let _ = factory.nodes(|state| {
+        if let NodeState::Alive(view) = state {
+            if let Ok(pid) = view.id().pid::<Ipc>() {
+                if pid.value() != own && !pids.contains(&pid.value()) {
+                    pids.push(pid.value());
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    pids
+}
+
+/// Opens the service as it is or creates it with `settings`, retrying while another process
+/// races us creating it.
+fn open_or_create_unchecked<T>(
     node: &IpcNode,
     name: &str,
     settings: &ServiceSettings,
@@ -106,6 +117,10 @@ where
             .max_publishers(settings.max_publishers)
             .max_subscribers(settings.max_subscribers)
             .subscriber_max_buffer_size(settings.subscriber_max_buffer_size)
+            .max_nodes(settings.max_nodes)
+            .history_size(settings.history_size)
+            .subscriber_max_borrowed_samples(settings.subscriber_max_borrowed_samples)
+            .enable_safe_overflow(settings.safe_overflow)
             .create()
         {
             Ok(factory) => return Ok(factory),

@@ -5,8 +5,8 @@ use core::fmt::Debug;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ZeroCopySend;
 
-use super::service::{open_or_create_pubsub, ServiceSettings};
-use super::{Ipc, IpcError, IpcNode};
+use super::service::open_or_create_pubsub;
+use super::{Ipc, IpcError, IpcNode, ServiceSettings};
 
 /// What one [`InputSubscriber::receive_each`] call saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
