@@ -2,6 +2,7 @@
 //! the real-time publish call (a `Copy` enum, so the 1 kHz thread can count it without
 //! allocating).
 
+use super::root_dir::UnsafeRoot;
 use super::SettingMismatch;
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::notifier::NotifierCreateError;
@@ -15,6 +16,12 @@ use iceoryx2::service::builder::publish_subscribe::{
 /// Why a node, service or port could not be set up.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum IpcError {
+    /// The iceoryx2 root directory is not this user's alone.
+    #[error(transparent)]
+    UnsafeRoot(#[from] UnsafeRoot),
+    /// iceoryx2's node counter in shared memory could not be opened or created.
+    #[error("cannot create the iceoryx2 node \"{node}\": {counter}")]
+    NodeCounter { node: String, counter: String },
     /// The iceoryx2 node could not be created (shared-memory or file-system permissions, say).
     #[error("cannot create the iceoryx2 node \"{node}\": {reason:?}")]
     Node {

@@ -12,7 +12,9 @@
 
 mod error;
 mod node;
+mod node_counter;
 mod publisher;
+mod root_dir;
 mod service;
 mod settings;
 mod source_publishers;
@@ -21,6 +23,7 @@ mod subscriber;
 pub use error::{IpcError, PublishError};
 pub use node::{cleanup_dead_nodes, create_node, DeadNodeCleanup};
 pub use publisher::{NotifyingPublisher, PublisherRole};
+pub use root_dir::UnsafeRoot;
 pub use service::{open_or_create_event, open_or_create_pubsub};
 pub use settings::{ServiceSettings, SettingMismatch};
 pub use source_publishers::SourcePublishers;

@@ -4,6 +4,11 @@ use iceoryx2::prelude::{
     set_log_level_from_env_or, LogLevel, NodeBuilder, NodeName, SignalHandlingMode,
 };
 
+use iceoryx2::config::Config;
+use iceoryx2::node::NodeCreationFailure;
+
+use super::node_counter::describe_node_counter;
+use super::root_dir::ensure_private_root;
 use super::{IpcError, IpcNode};
 
 /// What a dead-node cleanup achieved.
@@ -15,7 +20,8 @@ pub struct DeadNodeCleanup {
     pub failed: u64,
 }
 
-/// Creates a node named `name` and removes the resources of every dead node first, so that a
+/// Creates a node named `name`, in an iceoryx2 root that is this user's alone (see
+/// [`super::UnsafeRoot`]), and removes the resources of every dead node first, so that a
 /// publisher or subscriber killed with SIGKILL leaves no stale port behind: otherwise a
 /// restarted rt-node would find the dead publisher still registered on `elbow/torque` and be
 /// refused as a second publisher. iceoryx2 0.10's default configuration does the same on node
@@ -31,13 +37,24 @@ pub fn create_node(name: &str) -> Result<(IpcNode, DeadNodeCleanup), IpcError> {
     let node_name = NodeName::new(name).map_err(|_| IpcError::InvalidName {
         name: name.to_owned(),
     })?;
+    // The configuration the builder uses: iceoryx2.toml of the working directory's `config/`,
+    // the user's or the system's, else the built-in defaults.
+    let config = Config::global_config();
+    ensure_private_root(config)?;
     let node = NodeBuilder::new()
         .name(&node_name)
+        .config(config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<super::Ipc>()
-        .map_err(|reason| IpcError::Node {
-            node: name.to_owned(),
-            reason,
+        .map_err(|reason| match reason {
+            NodeCreationFailure::UnableToGenerateUniqueNodeId => IpcError::NodeCounter {
+                node: name.to_owned(),
+                counter: describe_node_counter(config),
+            },
+            reason => IpcError::Node {
+                node: name.to_owned(),
+                reason,
+            },
         })?;
     let cleanup = cleanup_dead_nodes(&node);
     Ok((node, cleanup))

@@ -178,13 +178,30 @@ impl TestEnv {
     /// Starts `rt-node <args> --config <this test's config>` (no --config for the commands that
     /// take none), output into files in the folder.
     pub fn spawn(&mut self, label: &str, args: &[&str]) -> Proc {
+        let cmd = self.rt_node(args);
+        self.start(label, cmd, format!("rt-node {}", args.join(" ")))
+    }
+
+    /// [`Self::spawn`] in the working directory `cwd`, where iceoryx2 looks first for its own
+    /// configuration (`config/iceoryx2.toml`).
+    pub fn spawn_in(&mut self, label: &str, cwd: &Path, args: &[&str]) -> Proc {
+        let mut cmd = self.rt_node(args);
+        cmd.current_dir(cwd);
+        self.start(
+            label,
+            cmd,
+            format!("rt-node {} (in {})", args.join(" "), cwd.display()),
+        )
+    }
+
+    fn rt_node(&self, args: &[&str]) -> Command {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_rt-node"));
         cmd.args(args);
         // The commands that use no services take no --config.
         if !matches!(args.first(), Some(&("synth" | "simulate" | "validate"))) {
             cmd.arg("--config").arg(&self.config);
         }
-        self.start(label, cmd, format!("rt-node {}", args.join(" ")))
+        cmd
     }
 
     /// Starts another program Cargo built (the Rust controller example) as [`Self::spawn`] does.
