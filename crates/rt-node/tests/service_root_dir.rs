@@ -18,8 +18,8 @@ use std::time::{Duration, Instant};
 
 use support::{Proc, TestEnv};
 
-/// Generous bounds on the node's set-up (start, or refuse): only there to keep a node that
-/// does the wrong thing from hanging the test; nothing here measures time.
+/// Generous bound on the node's start: only there to keep a node that does the wrong thing
+/// from hanging the test; nothing here measures time.
 const SETUP_WAIT: Duration = Duration::from_secs(30);
 
 /// An iceoryx2 instance of one test: `<cwd>/config/iceoryx2.toml` roots iceoryx2 at `root` and
@@ -74,20 +74,9 @@ fn make_dir(path: &Path, mode: u32) {
     fs::set_permissions(path, fs::Permissions::from_mode(mode)).unwrap();
 }
 
-/// Starts `rt-node run` in the private instance and asserts it ended by itself, exit code 2,
-/// with one line on stderr, which it returns.
+/// Starts `rt-node run` in the private instance and returns its refusal.
 fn run_is_refused(env: &mut TestEnv, iox: &PrivateIceoryx2) -> String {
-    let mut run = env.spawn_in("run", &iox.cwd, &["run"]);
-    let status = run.wait(SETUP_WAIT);
-    let stderr = run.stderr_text();
-    assert_eq!(
-        status.code(),
-        Some(2),
-        "exit status {status}; stderr:\n{stderr}"
-    );
-    assert_eq!(stderr.lines().count(), 1, "not one line:\n{stderr}");
-    eprintln!("refused: {stderr}");
-    stderr
+    support::refusal_line(env.spawn_in("run", &iox.cwd, &["run"]))
 }
 
 /// Starts `rt-node run` in the private instance and waits until it says it publishes.

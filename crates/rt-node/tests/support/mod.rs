@@ -132,6 +132,23 @@ fn forget_pid(pid: u32) {
         .retain(|&p| p != pid);
 }
 
+/// Waits for `proc` (a command that must refuse to start) to end by itself and asserts it did
+/// so the way every refusal must: exit code 2 and one line on stderr, which it returns. The
+/// bound is generous: a refusal comes during set-up; it only keeps a command that wrongly
+/// started from hanging the test.
+pub fn refusal_line(mut proc: Proc) -> String {
+    let status = proc.wait(Duration::from_secs(30));
+    let stderr = proc.stderr_text();
+    assert_eq!(
+        status.code(),
+        Some(2),
+        "exit status {status}; stderr:\n{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "not one line:\n{stderr}");
+    eprintln!("refused: {stderr}");
+    stderr
+}
+
 /// One test's world: a temp folder and a config whose services no other test (or test run)
 /// shares: `t<pid>-<name>/emg` and so on.
 pub struct TestEnv {
