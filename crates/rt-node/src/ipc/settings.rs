@@ -128,3 +128,86 @@ impl ServiceSettings {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use iceoryx2::prelude::PortFactory as _;
+
+    use super::ServiceSettings;
+    use crate::ipc::{create_node, open_or_create_pubsub};
+    use crate::messages::TorqueSample;
+
+    /// Every setting the node creates with is one that a service created otherwise is refused
+    /// for, by that setting's name.
+    #[test]
+    fn each_setting_that_differs_is_named() {
+        let (node, _) = create_node("rt-node-unit-settings").unwrap();
+        let base = ServiceSettings::TORQUE;
+        let variants = [
+            (
+                "max_publishers",
+                ServiceSettings {
+                    max_publishers: 3,
+                    ..base
+                },
+            ),
+            (
+                "subscriber_max_buffer_size",
+                ServiceSettings {
+                    subscriber_max_buffer_size: 8,
+                    ..base
+                },
+            ),
+            (
+                "max_subscribers",
+                ServiceSettings {
+                    max_subscribers: 2,
+                    ..base
+                },
+            ),
+            (
+                "max_nodes",
+                ServiceSettings {
+                    max_nodes: 40,
+                    ..base
+                },
+            ),
+            (
+                "history_size",
+                ServiceSettings {
+                    history_size: 4,
+                    ..base
+                },
+            ),
+            (
+                "subscriber_max_borrowed_samples",
+                ServiceSettings {
+                    subscriber_max_borrowed_samples: 1,
+                    ..base
+                },
+            ),
+            (
+                "safe_overflow",
+                ServiceSettings {
+                    safe_overflow: false,
+                    ..base
+                },
+            ),
+        ];
+        for (setting, variant) in variants {
+            let name = format!("rt-node-unit/{}/settings/{setting}", std::process::id());
+            let service = open_or_create_pubsub::<TorqueSample>(&node, &name, &variant).unwrap();
+            assert_eq!(
+                variant.verify::<TorqueSample>(service.static_config()),
+                Ok(())
+            );
+            let mismatch = base
+                .verify::<TorqueSample>(service.static_config())
+                .expect_err(setting);
+            assert_eq!(mismatch.setting, setting);
+        }
+        let name = format!("rt-node-unit/{}/settings/same", std::process::id());
+        let service = open_or_create_pubsub::<TorqueSample>(&node, &name, &base).unwrap();
+        assert_eq!(base.verify::<TorqueSample>(service.static_config()), Ok(()));
+    }
+}
