@@ -2,6 +2,8 @@
 //! the real-time publish call (a `Copy` enum, so the 1 kHz thread can count it without
 //! allocating).
 
+use super::root_dir::UnsafeRoot;
+use super::SettingMismatch;
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::notifier::NotifierCreateError;
 use iceoryx2::port::publisher::PublisherCreateError;
@@ -14,6 +16,12 @@ use iceoryx2::service::builder::publish_subscribe::{
 /// Why a node, service or port could not be set up.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum IpcError {
+    /// The iceoryx2 root directory is not this user's alone.
+    #[error(transparent)]
+    UnsafeRoot(#[from] UnsafeRoot),
+    /// iceoryx2's node counter in shared memory could not be opened or created.
+    #[error("cannot create the iceoryx2 node \"{node}\": {counter}")]
+    NodeCounter { node: String, counter: String },
     /// The iceoryx2 node could not be created (shared-memory or file-system permissions, say).
     #[error("cannot create the iceoryx2 node \"{node}\": {reason:?}")]
     Node {
@@ -31,6 +39,18 @@ pub enum IpcError {
     PayloadMismatch {
         service: String,
         payload: &'static str,
+    },
+    /// An existing service was created (by another process) with settings the node would not
+    /// have chosen: it could let a second publisher forge samples, or drop or hold back data.
+    #[error(
+        "service {service} has {mismatch}: another process created it first, with settings of \
+         its own; stop the processes holding it open (pids {held_by:?}), see SECURITY.md"
+    )]
+    Settings {
+        service: String,
+        mismatch: SettingMismatch,
+        /// Pids of the other live processes that have the service open.
+        held_by: Vec<i32>,
     },
     /// An existing service could not be opened.
     #[error("cannot open service {service}: {reason:?}")]

@@ -132,6 +132,23 @@ fn forget_pid(pid: u32) {
         .retain(|&p| p != pid);
 }
 
+/// Waits for `proc` (a command that must refuse to start) to end by itself and asserts it did
+/// so the way every refusal must: exit code 2 and one line on stderr, which it returns. The
+/// bound is generous: a refusal comes during set-up; it only keeps a command that wrongly
+/// started from hanging the test.
+pub fn refusal_line(mut proc: Proc) -> String {
+    let status = proc.wait(Duration::from_secs(30));
+    let stderr = proc.stderr_text();
+    assert_eq!(
+        status.code(),
+        Some(2),
+        "exit status {status}; stderr:\n{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "not one line:\n{stderr}");
+    eprintln!("refused: {stderr}");
+    stderr
+}
+
 /// One test's world: a temp folder and a config whose services no other test (or test run)
 /// shares: `t<pid>-<name>/emg` and so on.
 pub struct TestEnv {
@@ -178,13 +195,30 @@ impl TestEnv {
     /// Starts `rt-node <args> --config <this test's config>` (no --config for the commands that
     /// take none), output into files in the folder.
     pub fn spawn(&mut self, label: &str, args: &[&str]) -> Proc {
+        let cmd = self.rt_node(args);
+        self.start(label, cmd, format!("rt-node {}", args.join(" ")))
+    }
+
+    /// [`Self::spawn`] in the working directory `cwd`, where iceoryx2 looks first for its own
+    /// configuration (`config/iceoryx2.toml`).
+    pub fn spawn_in(&mut self, label: &str, cwd: &Path, args: &[&str]) -> Proc {
+        let mut cmd = self.rt_node(args);
+        cmd.current_dir(cwd);
+        self.start(
+            label,
+            cmd,
+            format!("rt-node {} (in {})", args.join(" "), cwd.display()),
+        )
+    }
+
+    fn rt_node(&self, args: &[&str]) -> Command {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_rt-node"));
         cmd.args(args);
         // The commands that use no services take no --config.
         if !matches!(args.first(), Some(&("synth" | "simulate" | "validate"))) {
             cmd.arg("--config").arg(&self.config);
         }
-        self.start(label, cmd, format!("rt-node {}", args.join(" ")))
+        cmd
     }
 
     /// Starts another program Cargo built (the Rust controller example) as [`Self::spawn`] does.
