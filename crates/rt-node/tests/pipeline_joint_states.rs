@@ -3,37 +3,18 @@
 //! #10). The pipeline is driven as the live node drives it: a clean stream, warmed up, then
 //! one kind of bad joint state.
 
-use rt_node::config::{design, Config};
-use rt_node::messages::{status, EmgFrame, JointState, TorqueSample, MAX_CHANNELS};
-use rt_node::pipeline::Pipeline;
+mod support;
 
-const RATE_HZ: f32 = 2000.0;
-const T0_NS: u64 = 1_000_000_000;
+use rt_node::config::Config;
+use rt_node::messages::{status, JointState, TorqueSample};
+use rt_node::pipeline::Pipeline;
+use support::live_feed::{default_pipeline as pipeline, step, tick_inputs, T0_NS};
+
 const NS_PER_MS: u64 = 1_000_000;
 /// Ticks fed before a test's bad input: past the default 200 ms warm-up.
 const WARM: u64 = 400;
 /// A plausible elbow angle, rad (57°).
 const ANGLE_RAD: f64 = 1.0;
-
-/// Tick `tick`'s frame (two samples at 2 kHz) of a 100 Hz sine on six channels.
-fn frame(tick: u64) -> EmgFrame {
-    let mut frame = EmgFrame {
-        seq: tick,
-        t_ns: T0_NS + tick * NS_PER_MS,
-        sample_rate_hz: RATE_HZ,
-        n_channels: 6,
-        n_samples: 2,
-        ..EmgFrame::default()
-    };
-    for s in 0..2 {
-        let t = (tick * 2 + s) as f64 / f64::from(RATE_HZ);
-        for c in 0..6 {
-            frame.samples[s as usize * MAX_CHANNELS + c] =
-                (5e-4 * (2.0 * std::f64::consts::PI * 100.0 * t).sin()) as f32;
-        }
-    }
-    frame
-}
 
 /// The joint state of tick `tick`, stamped at the tick, at `angle_rad`.
 fn joint(tick: u64, angle_rad: f64) -> JointState {
@@ -48,11 +29,6 @@ fn joint(tick: u64, angle_rad: f64) -> JointState {
 /// A named way to make a tick's joint state.
 type JointCase = (&'static str, fn(u64) -> JointState);
 
-fn pipeline() -> Pipeline {
-    let settings = design::pipeline_settings(&Config::default()).unwrap();
-    Pipeline::new(&settings, f64::from(RATE_HZ)).unwrap()
-}
-
 /// Feeds ticks `ticks`, each with the joint state `joint_of` makes (arriving with the tick's
 /// frame, at the tick's own time), and returns every sample published.
 fn feed(
@@ -61,14 +37,7 @@ fn feed(
     joint_of: impl Fn(u64) -> JointState,
 ) -> Vec<TorqueSample> {
     ticks
-        .map(|tick| {
-            let frame = frame(tick);
-            p.push_joint_state(&joint_of(tick), frame.t_ns);
-            p.push_frame(&frame, frame.t_ns, |_| {});
-            let mut out = TorqueSample::default();
-            p.sample_at(p.latest(), frame.t_ns, &mut out);
-            out
-        })
+        .map(|tick| step(p, &tick_inputs(tick).0, &joint_of(tick)))
         .collect()
 }
 

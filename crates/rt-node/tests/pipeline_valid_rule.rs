@@ -155,6 +155,9 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
     let mut seq = 0u64;
     let mut frames: Vec<Pushed> = Vec::new();
     let mut joints: Vec<PushedJoint> = Vec::new();
+    // How many joint states had been pushed when the newest tick was computed: the tick knew
+    // those (the last `KEPT` of them), not the ones pushed after it.
+    let mut joints_known_at_tick = 0;
     // The stream's stamps advance 1 ms per frame; a jump moves them on.
     let mut stamp = T0_NS;
     let mut valid = 0;
@@ -192,9 +195,6 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
                         state,
                         arrival_ns: now,
                     });
-                    if joints.len() > KEPT {
-                        joints.remove(0);
-                    }
                 }
                 // A stamp that moves by at most the EMG timeout continues the stream
                 // (interfaces: jitter in the stamps changes nothing); a larger jump is a break.
@@ -261,7 +261,7 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
                     FrameKind::StampJump(_) => continuous,
                     _ => false,
                 };
-                pipeline.push_frame(&frame, now, |_| {});
+                pipeline.push_frame(&frame, now, |_| joints_known_at_tick = joints.len());
                 if matches!(kind, FrameKind::Empty) {
                     gap_before_next = true;
                 } else {
@@ -319,12 +319,15 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
         }
         // The joint state the tick used: the newest stamped at or before it, else the oldest.
         let tick_ns = tick_ns.unwrap();
-        let used = joints
+        let known = &joints[joints_known_at_tick.saturating_sub(KEPT)..joints_known_at_tick];
+        let Some(used) = known
             .iter()
             .rev()
             .find(|j| j.state.t_ns <= tick_ns)
-            .or(joints.first())
-            .unwrap();
+            .or(known.first())
+        else {
+            return breach("its tick knew no joint state");
+        };
         let j = used.state;
         if !(j.angle_rad >= limits.min_angle_rad && j.angle_rad <= limits.max_angle_rad) {
             return breach("the angle used is out of range or not finite");

@@ -3,6 +3,7 @@
 //! test shares, in-process subscribers, and readers of what `offline` and `record` write.
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod live_feed;
 mod offline_rows;
 mod taps;
 
