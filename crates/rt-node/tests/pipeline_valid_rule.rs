@@ -158,6 +158,10 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
     // How many joint states had been pushed when the newest tick was computed: the tick knew
     // those (the last `KEPT` of them), not the ones pushed after it.
     let mut joints_known_at_tick = 0;
+    // The stamp of the newest tick's newest EMG sample: the frame's first sample completes it.
+    let mut tick_stamp_ns = 0;
+    // The stamp of the last sample of the newest frame with samples.
+    let mut last_sample_stamp_ns: Option<u64> = None;
     // The stream's stamps advance 1 ms per frame; a jump moves them on.
     let mut stamp = T0_NS;
     let mut valid = 0;
@@ -196,12 +200,13 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
                         arrival_ns: now,
                     });
                 }
-                // A stamp that moves by at most the EMG timeout continues the stream
-                // (interfaces: jitter in the stamps changes nothing); a larger jump is a break.
+                // A stamp within the EMG timeout of the previous frame's last sample continues
+                // the stream (jitter in the stamps changes nothing); a larger jump is a break.
                 let mut continuous = true;
                 if let FrameKind::StampJump(ns) = kind {
                     let jumped = now.saturating_add_signed(ns);
-                    continuous = jumped.abs_diff(stamp) <= limits.emg_timeout_ns;
+                    continuous = last_sample_stamp_ns
+                        .is_none_or(|last: u64| jumped.abs_diff(last) <= limits.emg_timeout_ns);
                     stamp = jumped;
                 }
                 if let FrameKind::LostBefore(n) = kind {
@@ -261,10 +266,14 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
                     FrameKind::StampJump(_) => continuous,
                     _ => false,
                 };
-                pipeline.push_frame(&frame, now, |_| joints_known_at_tick = joints.len());
+                pipeline.push_frame(&frame, now, |_| {
+                    joints_known_at_tick = joints.len();
+                    tick_stamp_ns = frame.t_ns;
+                });
                 if matches!(kind, FrameKind::Empty) {
                     gap_before_next = true;
                 } else {
+                    last_sample_stamp_ns = Some(frame.t_ns + NS_PER_MS / 2);
                     let follows_gap = std::mem::replace(&mut gap_before_next, false);
                     let clean = continues
                         && !follows_gap
@@ -280,7 +289,6 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
         }
         let mut out = TorqueSample::default();
         pipeline.sample_at(pipeline.latest(), now, &mut out);
-        let tick_ns = pipeline.latest().map(|t| t.t_ns);
         let breach = |what: &str| {
             Err(format!(
                 "event {k} ({event:?}): VALID but {what}; status {:#x}",
@@ -317,13 +325,13 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
         if now - newest_joint.arrival_ns > limits.angle_timeout_ns {
             return breach("the joint state is stale");
         }
-        // The joint state the tick used: the newest stamped at or before it, else the oldest.
-        let tick_ns = tick_ns.unwrap();
+        // The joint state the tick used: the newest stamped at or before its newest EMG sample,
+        // else the oldest.
         let known = &joints[joints_known_at_tick.saturating_sub(KEPT)..joints_known_at_tick];
         let Some(used) = known
             .iter()
             .rev()
-            .find(|j| j.state.t_ns <= tick_ns)
+            .find(|j| j.state.t_ns <= tick_stamp_ns)
             .or(known.first())
         else {
             return breach("its tick knew no joint state");
@@ -337,7 +345,7 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
         }
         // The EMG's delay: the tick's newest sample (the frame's first: it completes the tick
         // at the frame's stamp) to its arrival.
-        let emg_delay = i128::from(last.arrival_ns) - i128::from(tick_ns);
+        let emg_delay = i128::from(last.arrival_ns) - i128::from(tick_stamp_ns);
         let joint_delay = i128::from(used.arrival_ns) - i128::from(j.t_ns);
         if (emg_delay - joint_delay).unsigned_abs() > u128::from(limits.max_skew_ns) {
             return breach("the joint state used is on another clock");

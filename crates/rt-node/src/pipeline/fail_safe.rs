@@ -2,6 +2,21 @@
 //! tick, given what the pipeline computed and what is known at publication time. `offline` and
 //! the live node both publish through [`fail_safe_sample`] (via `Pipeline::sample_at`), so the
 //! rule cannot differ between them.
+//!
+//! The rule: VALID means every input of the tick was
+//! - fresh: EMG and joint state arrived within their timeouts (EMG_STALE, ANGLE_STALE), the
+//!   stream ran past its warm-up (WARMUP), and no EMG waited longer than the EMG timeout nor
+//!   was lost (EMG_OVERFLOW);
+//! - finite and in range: every mapped EMG sample finite and below the rail, every frame within
+//!   the contract at a rate the filters carry (CHANNEL_FAULT), every muscle normalised
+//!   (NOT_NORMALIZED), the angle and velocity finite, within the plausible range and speed
+//!   (ANGLE_FAULT);
+//! - on one clock: joint state and EMG within the skew bound (CLOCK_SKEW);
+//! - from the one legitimate source: the node runs only on services whose settings it verified
+//!   (`ipc::settings`), so no sample is ever published otherwise.
+//!
+//! The pipeline sets each bit where its input is judged; this function is the one place that
+//! turns them into VALID, and `tests/pipeline_valid_rule.rs` checks it for arbitrary inputs.
 
 use nms_core::N_MUSCLES;
 

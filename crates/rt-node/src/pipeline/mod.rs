@@ -201,8 +201,8 @@ impl Pipeline {
     }
 
     /// Checks a joint state and keeps it for the stream ticks to come: each uses the newest one
-    /// stamped at or before its own time, so a joint state that arrives early is not used too
-    /// soon. `arrival_ns` is when it was received, on the clock [`Pipeline::sample_at`] is
+    /// stamped at or before its newest EMG sample, so a joint state that arrives early is not
+    /// used too soon. `arrival_ns` is when it was received, on the clock [`Pipeline::sample_at`] is
     /// asked with (and the EMG frames' arrivals are given in).
     pub fn push_joint_state(&mut self, joint: &JointState, arrival_ns: u64) {
         let checked = self.joint_check.check(joint, arrival_ns);
@@ -338,7 +338,10 @@ impl Pipeline {
         if completed.since_start_ns < self.limits.warmup_ns {
             bits |= status::WARMUP;
         }
-        let angle_rad = match self.joints.at(completed.t_ns) {
+        // The joint state of the tick's newest EMG sample, by the source's own stamps: the
+        // stream's time (t0 + j ms, from the sample count) drifts from them with the
+        // amplifier's clock, and a lookup on it would take an older joint state.
+        let angle_rad = match self.joints.at(completed.emg_t_ns) {
             Some(j) => {
                 if j.fault {
                     bits |= status::ANGLE_FAULT;
