@@ -150,6 +150,40 @@ fn a_gap_between_emg_blocks_is_filled_with_nan_and_reported() {
     );
 }
 
+/// Issue 15, defect 6: the bound is on all gaps together. With 2 channels it is 2^23 samples;
+/// gaps of 3 000 000 samples each pass twice, and the third, which would bring the filling to
+/// 9 000 000, is refused, naming that frame's own byte offset.
+#[test]
+fn emg_gaps_are_bounded_in_total_not_each() {
+    let gap_samples = 3_000_000_u64;
+    let recs: Vec<NativeRecord> = (0..4_u64)
+        .map(|k| {
+            NativeRecord::Emg(EmgBlock {
+                // Each block is 2 samples (1 ms) long at 2 kHz.
+                t_ns: 1_000_000_000 + k * (gap_samples + 2) * 500_000,
+                sample_rate_hz: 2000.0,
+                n_channels: 2,
+                samples: vec![1e-4; 4],
+            })
+        })
+        .collect();
+    let path = temp_path("gaps_in_total.emgrec");
+    let bytes = write(&path, &recs);
+    let err = Recording::load(&path).unwrap_err().to_string();
+    let frame_3 = frame_offsets(&bytes)[3];
+    assert!(
+        err.contains(&format!("native frame 3 at byte {frame_3}:")),
+        "{err}"
+    );
+    assert!(err.contains("(3000000 samples at 2000 Hz)"), "{err}");
+    assert!(err.contains("bounded by 8388608 samples"), "{err}");
+    // One gap fewer is within the bound: filled with NaN and reported per gap.
+    write(&path, &recs[..3]);
+    let r = Recording::load(&path).unwrap();
+    assert_eq!(r.emg.n_samples() as u64, 3 * 2 + 2 * gap_samples);
+    assert_eq!(r.warnings.len(), 2);
+}
+
 #[test]
 fn a_cut_file_reads_up_to_the_last_whole_frame_and_says_so() {
     let path = temp_path("whole.emgrec");

@@ -21,7 +21,9 @@
 //! [`LoadWarning::Truncated`](super::LoadWarning::Truncated); a frame whose length or payload
 //! fails its CRC, whose length exceeds [`MAX_FRAME_BYTES`] or whose payload does not decode is an
 //! error naming the frame index and byte offset. The length has a CRC of its own so that a
-//! damaged length pointing past the end of the file is not mistaken for a cut file.
+//! damaged length pointing past the end of the file is not mistaken for a cut file. A gap
+//! between EMG blocks is filled with NaN so later samples keep their time, up to a bound on all
+//! gaps together (2^24 values); a file past it is refused, naming the frame and the gap.
 //!
 //! Compatibility: a file is read only by a build with the same [`FORMAT_VERSION`] and
 //! [`MSG_VERSION`]; there is no promise across versions.

@@ -13,8 +13,11 @@ use crate::recording::error::RecordingError;
 
 /// Highest EMG rate a header may state; anything above is a damaged header.
 const MAX_SAMPLE_RATE_HZ: f64 = 1.0e6;
-/// A gap between EMG blocks longer than this many samples is an error rather than NaN filling.
-const MAX_GAP_SAMPLES: u64 = 10_000_000;
+/// The NaN filling of all gaps between EMG blocks together adds at most this many values
+/// (samples × channels): 128 MiB as f64, e.g. 23 min of 6 channels at 2 kHz. A file that needs
+/// more has broken stamps rather than a paused stream, and is refused before any of it is
+/// allocated.
+const MAX_GAP_FILL_VALUES: u64 = 1 << 24;
 
 /// Where a cut file stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,6 +35,8 @@ pub struct Truncation {
 pub struct NativeFile {
     pub header: NativeHeader,
     pub records: Vec<NativeRecord>,
+    /// Byte offset of each record's frame in the file, for messages.
+    pub offsets: Vec<u64>,
     /// `Some` if the file ends inside a frame.
     pub truncation: Option<Truncation>,
 }
@@ -47,12 +52,7 @@ impl NativeFile {
     /// Decodes a native file held in memory; `path` names it in messages.
     pub fn parse(data: &[u8], path: &Path) -> Result<NativeFile, RecordingError> {
         let (header, header_end) = read_header(data, path)?;
-        let (records, truncation) = read_frames(data, header_end, path)?;
-        Ok(NativeFile {
-            header,
-            records,
-            truncation,
-        })
+        read_frames(header, data, header_end, path)
     }
 
     /// The EMG blocks as one uniform stream (NaN across a gap between blocks, with a warning),
@@ -61,6 +61,8 @@ impl NativeFile {
         let n_channels = self.header.channel_labels.len();
         let rate = self.header.sample_rate_hz;
         let mut samples: Vec<f64> = Vec::new();
+        let max_fill_samples = MAX_GAP_FILL_VALUES / n_channels.max(1) as u64;
+        let mut filled_samples: u64 = 0;
         let mut t0_ns: Option<u64> = None;
         let mut angle = AngleTrack {
             source_label: "joint states".into(),
@@ -72,7 +74,7 @@ impl NativeFile {
             let frame_error = |problem: String| RecordingError::NativeFrame {
                 path: path.to_path_buf(),
                 frame_index: index as u64,
-                byte_offset: 0,
+                byte_offset: self.offsets[index],
                 problem,
             };
             match record {
@@ -106,11 +108,14 @@ impl NativeFile {
                         )));
                     }
                     if gap > 0.0 {
-                        if gap > MAX_GAP_SAMPLES as f64 {
+                        if filled_samples as f64 + gap > max_fill_samples as f64 {
                             return Err(frame_error(format!(
-                                "gap of {gap} samples before this EMG block"
+                                "EMG block at {} ns leaves a gap of {} s ({gap} samples at {rate} Hz) after the previous one; the NaN filling of all gaps together is bounded by {max_fill_samples} samples ({MAX_GAP_FILL_VALUES} values over {n_channels} channels)",
+                                block.t_ns,
+                                gap / rate,
                             )));
                         }
+                        filled_samples += gap as u64;
                         warnings.push(LoadWarning::EmgGap {
                             frame_index: index as u64,
                             missing_samples: gap as u64,
@@ -268,13 +273,16 @@ fn header_error(
     }
 }
 
-/// The frames from `offset` to the end of the file, and where a cut file stopped.
+/// The file under `header`: the frames from `offset` to the end, the byte offset of each, and
+/// where a cut file stopped.
 fn read_frames(
+    header: NativeHeader,
     data: &[u8],
     mut offset: usize,
     path: &Path,
-) -> Result<(Vec<NativeRecord>, Option<Truncation>), RecordingError> {
+) -> Result<NativeFile, RecordingError> {
     let mut records = Vec::new();
+    let mut offsets = Vec::new();
     let mut truncation = None;
     while offset < data.len() {
         let frame_error = |problem: String| RecordingError::NativeFrame {
@@ -321,9 +329,15 @@ fn read_frames(
             )));
         }
         records.push(record);
+        offsets.push(offset as u64);
         offset = frame_end;
     }
-    Ok((records, truncation))
+    Ok(NativeFile {
+        header,
+        records,
+        offsets,
+        truncation,
+    })
 }
 
 fn u32_at(data: &[u8], offset: usize) -> u32 {
