@@ -1,5 +1,7 @@
 //! Recordings through the binary (issue 15, defects 6, 14, 20 and 23): a hostile native file is
-//! refused in bounded memory with one line naming file, frame, byte, the gap and the bound.
+//! refused in bounded memory with one line naming file, frame, byte, the gap and the bound;
+//! `record` checks its output at once, and a stream its file could not hold readably stops it
+//! with one line, leaving a file that reads back (or none).
 
 mod support;
 
@@ -7,9 +9,16 @@ use std::fs::File;
 use std::os::unix::process::CommandExt as _;
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
+use rt_node::ipc::{NotifyingPublisher, PublisherRole, ServiceSettings};
+use rt_node::messages::{EmgFrame, JointState, TorqueSample};
 use rt_node::recording::native::{EmgBlock, NativeHeader, NativeRecord, NativeWriter};
-use support::TestEnv;
+use rt_node::recording::Recording;
+use support::{port_counts, test_node, wait_for, Proc, TestEnv};
+
+/// Hang guard for a process expected to end by itself; it ends in well under a second.
+const ENDS_BY_ITSELF: Duration = Duration::from_secs(20);
 
 const FS_HZ: f64 = 2000.0;
 const N_CHANNELS: usize = 6;
@@ -151,4 +160,117 @@ fn emg_gaps_past_the_total_fill_bound_are_refused_naming_frame_byte_gap_and_boun
         );
     }
     assert!(!output.exists(), "a refused offline left an output");
+}
+
+/// The one stderr line of a process that ended with exit code 2.
+fn one_error_line(proc: &mut Proc) -> String {
+    let status = proc.wait(ENDS_BY_ITSELF);
+    let stderr = proc.stderr_text();
+    assert_eq!(status.code(), Some(2), "stderr: {stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "not one line: {stderr:?}");
+    println!("rt-node said: {}", lines[0]);
+    lines[0].to_owned()
+}
+
+/// `rt-node record` into `out`, once it has subscribed to all three services.
+fn start_record(env: &mut TestEnv, node: &rt_node::ipc::IpcNode, out: &Path) -> Proc {
+    let record = env.spawn("record", &["record", "--output", s(out)]);
+    let subscribed = wait_for(ENDS_BY_ITSELF, || {
+        port_counts::<TorqueSample>(node, &env.torque_service, &ServiceSettings::TORQUE).0 == 1
+            && port_counts::<EmgFrame>(node, &env.emg_service, &ServiceSettings::EMG).0 == 1
+            && port_counts::<JointState>(node, &env.joint_service, &ServiceSettings::JOINT_STATE).0
+                == 1
+    });
+    assert!(subscribed, "record never subscribed");
+    record
+}
+
+/// Defect 14: a bad `--output` is reported at the start, not when the recording ends: with no
+/// `--seconds`, the old `record` ran until signalled.
+#[test]
+fn record_refuses_a_bad_output_at_once() {
+    support::watchdog(300);
+    let mut env = TestEnv::new("rec-bad-output");
+    let missing = env.path("no-such-dir/out.emgrec");
+    let mut record = env.spawn("record", &["record", "--output", s(&missing)]);
+    let line = one_error_line(&mut record);
+    assert!(line.contains(s(&missing)), "{line}");
+    assert!(line.contains("No such file or directory"), "{line}");
+    let is_dir = env.path("");
+    let mut record = env.spawn("record", &["record", "--output", s(&is_dir)]);
+    let line = one_error_line(&mut record);
+    assert!(line.contains("Is a directory"), "{line}");
+}
+
+/// Defect 14: a change of rate mid-stream cannot go into one native file; `record` stops at the
+/// frame with one line, and the file holds the frames before it and reads back.
+#[test]
+fn record_stops_at_a_rate_change_and_its_file_reads_back() {
+    support::watchdog(300);
+    let _serial = support::serial();
+    let mut env = TestEnv::new("rec-rate-change");
+    let node = test_node("rec-rate-change");
+    let out = env.path("rate.emgrec");
+    let mut record = start_record(&mut env, &node, &out);
+    let emg = NotifyingPublisher::<EmgFrame>::create(
+        &node,
+        &env.emg_service,
+        &ServiceSettings::EMG,
+        PublisherRole::Shared,
+    )
+    .unwrap();
+    // 10 contiguous frames of 2 samples at 2 kHz (1 ms each), then one at 4 kHz.
+    for seq in 0..11_u64 {
+        let mut frame = EmgFrame::zeroed();
+        frame.seq = seq;
+        frame.t_ns = 1_000_000_000 + seq * 1_000_000;
+        frame.sample_rate_hz = if seq < 10 { 2000.0 } else { 4000.0 };
+        (frame.n_channels, frame.n_samples) = (N_CHANNELS as u32, 2);
+        emg.publish(&frame).unwrap();
+    }
+    let line = one_error_line(&mut record);
+    for needle in [
+        s(&out),
+        "recording stopped at EMG frame seq 10",
+        "4000 Hz",
+        "the file holds the 10 frames before it",
+    ] {
+        assert!(line.contains(needle), "`{needle}` not in: {line}");
+    }
+    let read = Recording::load(&out).expect("the recording reads back");
+    assert_eq!(read.emg.n_samples(), 20);
+}
+
+/// Defect 14: torque samples and no EMG gave a file whose header says rate 0, which the reader
+/// refuses, and exit code 0. Now it is an error, and no file is left.
+#[test]
+fn record_of_torque_without_emg_is_an_error_and_leaves_no_file() {
+    support::watchdog(300);
+    let _serial = support::serial();
+    let mut env = TestEnv::new("rec-no-emg");
+    let node = test_node("rec-no-emg");
+    let out = env.path("no-emg.emgrec");
+    let mut record = start_record(&mut env, &node, &out);
+    let torque = NotifyingPublisher::<TorqueSample>::create(
+        &node,
+        &env.torque_service,
+        &ServiceSettings::TORQUE,
+        PublisherRole::Shared,
+    )
+    .unwrap();
+    for seq in 0..5 {
+        torque
+            .publish(&TorqueSample {
+                seq,
+                ..TorqueSample::default()
+            })
+            .unwrap();
+    }
+    // Queued before the signal, so received: `record` drains once more after a stop.
+    record.signal(libc::SIGTERM);
+    let line = one_error_line(&mut record);
+    assert!(line.contains("no EMG frame arrived"), "{line}");
+    assert!(line.contains("5 joint states and torque samples"), "{line}");
+    assert!(!out.exists(), "an unreadable file was left");
 }

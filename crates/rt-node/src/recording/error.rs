@@ -94,6 +94,22 @@ pub enum RecordingError {
         byte_offset: u64,
         problem: String,
     },
+    /// A live message the native file could not hold and stay readable: the recording stops
+    /// before it.
+    #[error("{}: recording stopped at {at}: {}", path.display(), one_line(problem))]
+    RecordingStopped {
+        path: PathBuf,
+        /// The message, e.g. `EMG frame seq 12`.
+        at: String,
+        problem: String,
+    },
+    /// A recording ended before its first EMG frame: without the rate and channels there is no
+    /// header, so no file.
+    #[error(
+        "{}: no EMG frame arrived, so there is nothing to record ({discarded} joint states and torque samples discarded); no file is left",
+        path.display()
+    )]
+    NoEmgRecorded { path: PathBuf, discarded: u64 },
     /// The file holds no EMG samples.
     #[error("{}: no EMG samples", path.display())]
     NoSamples { path: PathBuf },

@@ -11,6 +11,8 @@ pub const MAGIC: &[u8; 8] = b"EMGELBOW";
 pub const FORMAT_VERSION: u16 = 1;
 /// No frame is longer: an EMG block of 32 × 16 samples takes about 2 KiB.
 pub const MAX_FRAME_BYTES: u32 = 64 * 1024;
+/// Highest EMG rate a header may state; anything above is a damaged header.
+pub(super) const MAX_SAMPLE_RATE_HZ: f64 = 1.0e6;
 /// File name extension the project uses for the native format.
 pub const EXTENSION: &str = "emgrec";
 

@@ -1,6 +1,7 @@
 //! The project's own recording format, written by `rt-node record` and read by `replay`:
-//! the container and its types in `format`, [`NativeFile`] reads it, [`NativeWriter`] writes it
-//! frame by frame, and [`NativeRecorder`] writes it from live messages.
+//! the container and its types in `format`, where records fall in time in `timeline`,
+//! [`NativeFile`] reads it, [`NativeWriter`] writes it frame by frame, and [`NativeRecorder`]
+//! writes it from live messages, checking each against the reader's rules first.
 //!
 //! Layout (all integers little-endian):
 //!
@@ -31,6 +32,7 @@
 mod format;
 mod reader;
 mod recorder;
+mod timeline;
 mod writer;
 
 /// The message layouts' version (interfaces.md), which the records mirror.
@@ -40,5 +42,5 @@ pub use format::{
     MAX_FRAME_BYTES,
 };
 pub use reader::{NativeFile, Truncation};
-pub use recorder::NativeRecorder;
+pub use recorder::{NativeRecorder, MAX_PENDING_RECORDS};
 pub use writer::NativeWriter;

@@ -5,19 +5,12 @@ use std::path::Path;
 
 use super::format::{
     interface_muscle_order, NativeHeader, NativeRecord, FORMAT_VERSION, FRAME_HEAD_BYTES, MAGIC,
-    MAX_FRAME_BYTES, PREAMBLE_BYTES,
+    MAX_FRAME_BYTES, MAX_SAMPLE_RATE_HZ, PREAMBLE_BYTES,
 };
+use super::timeline::{EmgTimeline, JointTimeline};
 use crate::messages::MSG_VERSION;
 use crate::recording::data::{AngleTrack, EmgData, LoadWarning, Recording};
 use crate::recording::error::RecordingError;
-
-/// Highest EMG rate a header may state; anything above is a damaged header.
-const MAX_SAMPLE_RATE_HZ: f64 = 1.0e6;
-/// The NaN filling of all gaps between EMG blocks together adds at most this many values
-/// (samples × channels): 128 MiB as f64, e.g. 23 min of 6 channels at 2 kHz. A file that needs
-/// more has broken stamps rather than a paused stream, and is refused before any of it is
-/// allocated.
-const MAX_GAP_FILL_VALUES: u64 = 1 << 24;
 
 /// Where a cut file stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,10 +52,9 @@ impl NativeFile {
     /// the joint states as the angle track; torque records are not part of a [`Recording`].
     pub fn into_recording(self, path: &Path) -> Result<Recording, RecordingError> {
         let n_channels = self.header.channel_labels.len();
-        let rate = self.header.sample_rate_hz;
+        let mut emg_clock = EmgTimeline::new(self.header.sample_rate_hz, n_channels);
+        let mut joint_clock = JointTimeline::default();
         let mut samples: Vec<f64> = Vec::new();
-        let max_fill_samples = MAX_GAP_FILL_VALUES / n_channels.max(1) as u64;
-        let mut filled_samples: u64 = 0;
         let mut t0_ns: Option<u64> = None;
         let mut angle = AngleTrack {
             source_label: "joint states".into(),
@@ -79,59 +71,19 @@ impl NativeFile {
             };
             match record {
                 NativeRecord::Emg(block) => {
-                    if block.n_channels as usize != n_channels
-                        || block.samples.len() % n_channels.max(1) != 0
-                    {
-                        return Err(frame_error(format!(
-                            "EMG block of {} channels and {} values; the header has {n_channels} channels",
-                            block.n_channels,
-                            block.samples.len()
-                        )));
-                    }
-                    let rate_error = (block.sample_rate_hz as f64 - rate).abs() / rate;
-                    // f32 against the header's f64: 1e-6 is ten f32 roundings.
-                    let rate_matches = rate_error <= 1e-6; // false for NaN
-                    if !rate_matches {
-                        return Err(frame_error(format!(
-                            "EMG block at {} Hz; the header says {rate} Hz",
-                            block.sample_rate_hz
-                        )));
-                    }
-                    let t0 = *t0_ns.get_or_insert(block.t_ns);
-                    let have = (samples.len() / n_channels.max(1)) as f64;
-                    let position = (block.t_ns as f64 - t0 as f64) * 1e-9 * rate;
-                    let gap = (position - have).round();
-                    if gap < 0.0 {
-                        return Err(frame_error(format!(
-                            "EMG block at {} ns overlaps the previous one",
-                            block.t_ns
-                        )));
-                    }
-                    if gap > 0.0 {
-                        if filled_samples as f64 + gap > max_fill_samples as f64 {
-                            return Err(frame_error(format!(
-                                "EMG block at {} ns leaves a gap of {} s ({gap} samples at {rate} Hz) after the previous one; the NaN filling of all gaps together is bounded by {max_fill_samples} samples ({MAX_GAP_FILL_VALUES} values over {n_channels} channels)",
-                                block.t_ns,
-                                gap / rate,
-                            )));
-                        }
-                        filled_samples += gap as u64;
+                    let gap = emg_clock.place(block).map_err(frame_error)?;
+                    t0_ns.get_or_insert(block.t_ns);
+                    if gap > 0 {
                         warnings.push(LoadWarning::EmgGap {
                             frame_index: index as u64,
-                            missing_samples: gap as u64,
+                            missing_samples: gap,
                         });
                         samples.resize(samples.len() + gap as usize * n_channels, f64::NAN);
                     }
                     samples.extend(block.samples.iter().map(|&v| v as f64));
                 }
                 NativeRecord::Joint(joint) => {
-                    let t_s = joint.t_ns as f64 * 1e-9;
-                    if angle.times_s.last().is_some_and(|&last| t_s <= last) {
-                        return Err(frame_error(format!(
-                            "joint state at {} ns does not advance",
-                            joint.t_ns
-                        )));
-                    }
+                    let t_s = joint_clock.place(joint).map_err(frame_error)?;
                     angle.times_s.push(t_s);
                     angle.elbow_angle_deg.push(joint.angle_rad.to_degrees());
                 }
@@ -148,7 +100,7 @@ impl NativeFile {
         Ok(Recording {
             source: path.to_path_buf(),
             emg: EmgData {
-                sample_rate_hz: rate,
+                sample_rate_hz: self.header.sample_rate_hz,
                 labels: self.header.channel_labels,
                 units: self.header.units,
                 t0_s: t0_ns.unwrap_or(0) as f64 * 1e-9,

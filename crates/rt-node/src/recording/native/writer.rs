@@ -21,12 +21,25 @@ impl NativeWriter {
         path: impl AsRef<Path>,
         header: &NativeHeader,
     ) -> Result<NativeWriter, RecordingError> {
+        let path = path.as_ref();
+        let file = File::create(path).map_err(|source| RecordingError::Write {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::on_file(file, path, header)
+    }
+
+    /// Writes the preamble and header into `file`, just created at `path` and still empty.
+    pub fn on_file(
+        file: File,
+        path: impl AsRef<Path>,
+        header: &NativeHeader,
+    ) -> Result<NativeWriter, RecordingError> {
         let path = path.as_ref().to_path_buf();
         let write_error = |source| RecordingError::Write {
             path: path.clone(),
             source,
         };
-        let file = File::create(&path).map_err(write_error)?;
         let mut out = BufWriter::new(file);
         let header_bytes = postcard::to_stdvec(header).expect("a header always serializes");
         out.write_all(&preamble(&header_bytes))
