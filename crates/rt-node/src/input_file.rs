@@ -15,10 +15,11 @@ pub const MAX_INPUT_BYTES: u64 = 1 << 30;
 /// Why an input file cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum InputFileError {
-    #[error("{}: cannot read: {source}", path.display())]
+    /// `cause` is part of the message, not a `source()`, so a chain printer shows it once.
+    #[error("{}: cannot read: {cause}", path.display())]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{}: larger than the input limit of {MAX_INPUT_BYTES} bytes (1 GiB)", path.display())]
     TooLarge { path: PathBuf },
@@ -55,9 +56,9 @@ pub fn refuse_overwrite<'a>(
 /// reading, anything else (a device, a pipe) once it has delivered that much. The file is opened
 /// non-blocking, so a FIFO without a writer reads as empty instead of hanging in `open`.
 pub fn read(path: &Path) -> Result<Vec<u8>, InputFileError> {
-    let failed = |source| InputFileError::Read {
+    let failed = |cause| InputFileError::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     };
     let too_large = || InputFileError::TooLarge {
         path: path.to_path_buf(),

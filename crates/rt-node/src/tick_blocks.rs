@@ -70,8 +70,12 @@ impl<'a> TickBlocks<'a> {
     /// Fails when the rate is outside what the tick hand-off supports (500 Hz – 10 kHz).
     pub fn new(rec: &'a Recording, base_ns: u64) -> anyhow::Result<Self> {
         let rate = rec.emg.sample_rate_hz as f32;
-        let clock = TickClock::new(f64::from(rate))
-            .map_err(|e| anyhow::anyhow!("{}: {e}", rec.source.display()))?;
+        let clock = TickClock::new(f64::from(rate)).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: {e}, the rates whose samples the 1 ms ticks can carry",
+                rec.source.display()
+            )
+        })?;
         anyhow::ensure!(
             rec.emg.n_samples() > 0,
             "{}: no EMG samples",

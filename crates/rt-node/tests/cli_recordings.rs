@@ -196,11 +196,16 @@ fn record_refuses_a_bad_output_at_once() {
     let mut record = env.spawn("record", &["record", "--output", s(&missing)]);
     let line = one_error_line(&mut record);
     assert!(line.contains(s(&missing)), "{line}");
-    assert!(line.contains("No such file or directory"), "{line}");
+    // Defect 20: the OS error once, not once per link of the error chain.
+    assert_eq!(
+        line.matches("No such file or directory").count(),
+        1,
+        "{line}"
+    );
     let is_dir = env.path("");
     let mut record = env.spawn("record", &["record", "--output", s(&is_dir)]);
     let line = one_error_line(&mut record);
-    assert!(line.contains("Is a directory"), "{line}");
+    assert_eq!(line.matches("Is a directory").count(), 1, "{line}");
 }
 
 /// Defect 14: a change of rate mid-stream cannot go into one native file; `record` stops at the
@@ -273,4 +278,123 @@ fn record_of_torque_without_emg_is_an_error_and_leaves_no_file() {
     assert!(line.contains("no EMG frame arrived"), "{line}");
     assert!(line.contains("5 joint states and torque samples"), "{line}");
     assert!(!out.exists(), "an unreadable file was left");
+}
+
+/// An interface CSV of `rows` samples at `rate_hz`, all channels at 0.1 mV, the elbow at 90°.
+fn write_csv(path: &Path, rate_hz: f64, rows: usize) {
+    let mut text = String::from("time_s,elbow_angle_deg");
+    for m in support::MUSCLES {
+        text += &format!(",{m}_emg_v");
+    }
+    text.push('\n');
+    for i in 0..rows {
+        text += &format!("{},90{}\n", i as f64 / rate_hz, ",0.0001".repeat(6));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Defect 20: a rate the 1 ms ticks cannot carry, and one the default band-pass (20–450 Hz)
+/// does not fit under its Nyquist frequency, each name the file, the rate and the cause.
+/// Before, offline at 500 Hz said only `[filter] at 500 Hz: band-pass: …`.
+#[test]
+fn rate_errors_name_the_file_and_the_cause() {
+    let env = TestEnv::new("rate-errors");
+    let (slow, nyquist) = (env.path("100hz.csv"), env.path("500hz.csv"));
+    write_csv(&slow, 100.0, 200);
+    write_csv(&nyquist, 500.0, 200);
+    let output = env.path("out.csv");
+    for args in [
+        vec!["offline", "--input", s(&slow), "--output", s(&output)],
+        vec!["replay", "--input", s(&slow)],
+    ] {
+        refused(
+            &run_bounded(&env, &args, 1 << 30),
+            &[s(&slow), "100 Hz", "500..=10000 Hz", "1 ms ticks can carry"],
+        );
+    }
+    let args = ["offline", "--input", s(&nyquist), "--output", s(&output)];
+    refused(
+        &run_bounded(&env, &args, 1 << 30),
+        &[
+            s(&nyquist),
+            "EMG at 500 Hz does not fit the configured filters",
+            "cut-off 450 Hz",
+            "Nyquist",
+        ],
+    );
+    assert!(!output.exists(), "a refused offline left an output");
+}
+
+/// Defect 20: a missing input gave `cannot read: No such file or directory (os error 2): No
+/// such file or directory (os error 2)`.
+#[test]
+fn io_errors_give_the_os_error_once() {
+    let env = TestEnv::new("io-once");
+    let missing = env.path("missing.csv");
+    let output = env.path("out.csv");
+    let args = ["offline", "--input", s(&missing), "--output", s(&output)];
+    let line = refused(
+        &run_bounded(&env, &args, 1 << 30),
+        &[s(&missing), "cannot read"],
+    );
+    assert_eq!(line.matches("(os error 2)").count(), 1, "{line}");
+}
+
+/// Defect 20: errors about a native frame found while turning the frames into a recording
+/// said `at byte 0`; they give that frame's own offset.
+#[test]
+fn native_frame_errors_give_the_frames_byte_offset() {
+    let env = TestEnv::new("native-offsets");
+    let labels: Vec<String> = (0..N_CHANNELS).map(|c| format!("ch{c}")).collect();
+    let block = |t_ns: u64, n_channels: usize| {
+        NativeRecord::Emg(EmgBlock {
+            t_ns,
+            sample_rate_hz: FS_HZ as f32,
+            n_channels: n_channels as u32,
+            samples: vec![1e-4; 2 * n_channels],
+        })
+    };
+    let joint = |t_ns: u64| {
+        NativeRecord::Joint(rt_node::recording::native::JointRecord {
+            t_ns,
+            angle_rad: 1.0,
+            velocity_rad_s: 0.0,
+        })
+    };
+    let ms = 1_000_000;
+    let cases = [
+        (
+            "joint-repeats",
+            vec![block(0, 6), joint(ms), block(ms, 6), joint(ms)],
+            3,
+            "does not advance",
+        ),
+        (
+            "channels",
+            vec![block(0, 6), joint(ms), block(ms, 4)],
+            2,
+            "the header has 6 channels",
+        ),
+    ];
+    for (name, records, bad_frame, problem) in cases {
+        let input = env.path(&format!("{name}.emgrec"));
+        let header = NativeHeader::new(FS_HZ, labels.clone(), vec!["V".into(); N_CHANNELS]);
+        let mut writer = NativeWriter::create(&input, &header).unwrap();
+        for record in &records {
+            writer.write_frame(record).unwrap();
+        }
+        writer.finish().unwrap();
+        let offset = frame_offsets(&std::fs::read(&input).unwrap())[bad_frame];
+        assert!(offset > 0);
+        let output = env.path("out.csv");
+        let args = ["offline", "--input", s(&input), "--output", s(&output)];
+        refused(
+            &run_bounded(&env, &args, 1 << 30),
+            &[
+                s(&input),
+                &format!("native frame {bad_frame} at byte {offset}: "),
+                problem,
+            ],
+        );
+    }
 }

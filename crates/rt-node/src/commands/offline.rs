@@ -23,8 +23,17 @@ pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config.config)?;
     let rec = Recording::load_with_markers(&args.input, &config.markers)?;
     super::warn_about_recording(&args.input, &rec);
-    // Every configuration error before the output file exists, so a refused run leaves none.
-    let mut pipeline = Pipeline::new(&design::pipeline_settings(&config)?, rec.emg.sample_rate_hz)?;
+    // Every configuration error before the output file exists, so a refused run leaves none;
+    // a rate the ticks cannot carry first, then one the configured filters do not fit.
+    let blocks = TickBlocks::new(&rec, BASE_NS)?;
+    let rate_hz = rec.emg.sample_rate_hz;
+    let mut pipeline =
+        Pipeline::new(&design::pipeline_settings(&config)?, rate_hz).with_context(|| {
+            format!(
+                "{}: its EMG at {rate_hz} Hz does not fit the configured filters",
+                args.input.display()
+            )
+        })?;
     let file = std::fs::File::create(&args.output)
         .with_context(|| format!("{}: cannot create", args.output.display()))?;
     let mut out = std::io::BufWriter::new(file);
@@ -32,7 +41,7 @@ pub fn run(args: OfflineArgs) -> anyhow::Result<()> {
         |e| anyhow::Error::new(e).context(format!("{}: cannot write", args.output.display()));
     write_header(&mut out).map_err(write_err)?;
     let mut rows = Vec::new();
-    for block in TickBlocks::new(&rec, BASE_NS)? {
+    for block in blocks {
         if let Some(joint) = &block.joint {
             pipeline.push_joint_state(joint, joint.t_ns);
         }

@@ -14,11 +14,12 @@ pub enum RecordingError {
     /// The file could not be opened or read, or is too large to.
     #[error(transparent)]
     Input(#[from] InputFileError),
-    /// The file could not be created or written.
-    #[error("{}: cannot write: {source}", path.display())]
+    /// The file could not be created or written. `cause` is part of the message, not a
+    /// `source()`, so a chain printer shows it once.
+    #[error("{}: cannot write: {cause}", path.display())]
     Write {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Neither the extension nor the first bytes say which format the file is in.
     #[error(

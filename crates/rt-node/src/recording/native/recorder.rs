@@ -51,9 +51,9 @@ impl NativeRecorder {
     /// Creates (or truncates) the file at `path`.
     pub fn create(path: impl Into<PathBuf>) -> Result<Self, RecordingError> {
         let path = path.into();
-        let file = File::create(&path).map_err(|source| RecordingError::Write {
+        let file = File::create(&path).map_err(|cause| RecordingError::Write {
             path: path.clone(),
-            source,
+            cause,
         })?;
         Ok(Self {
             path,
@@ -178,7 +178,7 @@ impl Drop for NativeRecorder {
 fn closed(path: &std::path::Path) -> RecordingError {
     RecordingError::Write {
         path: path.to_path_buf(),
-        source: std::io::Error::other("the recording ended on an earlier error"),
+        cause: std::io::Error::other("the recording ended on an earlier error"),
     }
 }
 

@@ -22,9 +22,9 @@ impl NativeWriter {
         header: &NativeHeader,
     ) -> Result<NativeWriter, RecordingError> {
         let path = path.as_ref();
-        let file = File::create(path).map_err(|source| RecordingError::Write {
+        let file = File::create(path).map_err(|cause| RecordingError::Write {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         Self::on_file(file, path, header)
     }
@@ -36,9 +36,9 @@ impl NativeWriter {
         header: &NativeHeader,
     ) -> Result<NativeWriter, RecordingError> {
         let path = path.as_ref().to_path_buf();
-        let write_error = |source| RecordingError::Write {
+        let write_error = |cause| RecordingError::Write {
             path: path.clone(),
-            source,
+            cause,
         };
         let mut out = BufWriter::new(file);
         let header_bytes = postcard::to_stdvec(header).expect("a header always serializes");
@@ -58,7 +58,7 @@ impl NativeWriter {
     pub fn write_frame(&mut self, record: &NativeRecord) -> Result<(), RecordingError> {
         let invalid = |message: String| RecordingError::Write {
             path: self.path.clone(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, message),
+            cause: std::io::Error::new(std::io::ErrorKind::InvalidInput, message),
         };
         if let NativeRecord::Emg(block) = record {
             if block.n_channels == 0 || block.samples.len() % block.n_channels as usize != 0 {
@@ -88,9 +88,9 @@ impl NativeWriter {
             .write_all(&frame_head(len, &payload))
             .and_then(|_| self.out.write_all(&payload));
         self.payload = payload;
-        result.map_err(|source| RecordingError::Write {
+        result.map_err(|cause| RecordingError::Write {
             path: self.path.clone(),
-            source,
+            cause,
         })?;
         self.frames += 1;
         Ok(())
@@ -101,10 +101,10 @@ impl NativeWriter {
         let path = self.path;
         let file = self.out.into_inner().map_err(|e| RecordingError::Write {
             path: path.clone(),
-            source: e.into_error(),
+            cause: e.into_error(),
         })?;
         file.sync_all()
-            .map_err(|source| RecordingError::Write { path, source })?;
+            .map_err(|cause| RecordingError::Write { path, cause })?;
         Ok(self.frames)
     }
 }
