@@ -1,7 +1,8 @@
 //! Recordings through the binary (issue 15, defects 6, 14, 20 and 23): a hostile native file is
 //! refused in bounded memory with one line naming file, frame, byte, the gap and the bound;
 //! `record` checks its output at once, and a stream its file could not hold readably stops it
-//! with one line, leaving a file that reads back (or none).
+//! with one line, leaving a file that reads back (or none); rate, I/O and frame errors say
+//! where and why; and `offline` on a large CSV peaks well below the file's size in memory.
 
 mod support;
 
@@ -173,17 +174,50 @@ fn one_error_line(proc: &mut Proc) -> String {
     lines[0].to_owned()
 }
 
-/// `rt-node record` into `out`, once it has subscribed to all three services.
-fn start_record(env: &mut TestEnv, node: &rt_node::ipc::IpcNode, out: &Path) -> Proc {
-    let record = env.spawn("record", &["record", "--output", s(out)]);
-    let subscribed = wait_for(ENDS_BY_ITSELF, || {
-        port_counts::<TorqueSample>(node, &env.torque_service, &ServiceSettings::TORQUE).0 == 1
-            && port_counts::<EmgFrame>(node, &env.emg_service, &ServiceSettings::EMG).0 == 1
-            && port_counts::<JointState>(node, &env.joint_service, &ServiceSettings::JOINT_STATE).0
-                == 1
-    });
-    assert!(subscribed, "record never subscribed");
-    record
+/// A running `rt-node record` on a test's own services, subscribed to all three, and the test
+/// process's node to publish to it.
+struct LiveRecord {
+    env: TestEnv,
+    node: rt_node::ipc::IpcNode,
+    out: std::path::PathBuf,
+    record: Proc,
+}
+
+impl LiveRecord {
+    fn start(name: &str) -> Self {
+        support::watchdog(300);
+        let mut env = TestEnv::new(name);
+        let node = test_node(name);
+        let out = env.path("out.emgrec");
+        let record = env.spawn("record", &["record", "--output", s(&out)]);
+        let subscribers = |env: &TestEnv| {
+            [
+                port_counts::<TorqueSample>(&node, &env.torque_service, &ServiceSettings::TORQUE).0,
+                port_counts::<EmgFrame>(&node, &env.emg_service, &ServiceSettings::EMG).0,
+                port_counts::<JointState>(&node, &env.joint_service, &ServiceSettings::JOINT_STATE)
+                    .0,
+            ]
+        };
+        assert!(
+            wait_for(ENDS_BY_ITSELF, || subscribers(&env) == [1, 1, 1]),
+            "record never subscribed"
+        );
+        Self {
+            env,
+            node,
+            out,
+            record,
+        }
+    }
+
+    /// A publisher of `T` on `service`, next to `record`'s subscriber.
+    fn publisher<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend>(
+        &self,
+        service: &str,
+        settings: &ServiceSettings,
+    ) -> NotifyingPublisher<T> {
+        NotifyingPublisher::create(&self.node, service, settings, PublisherRole::Shared).unwrap()
+    }
 }
 
 /// Defect 14: a bad `--output` is reported at the start, not when the recording ends: with no
@@ -212,19 +246,9 @@ fn record_refuses_a_bad_output_at_once() {
 /// frame with one line, and the file holds the frames before it and reads back.
 #[test]
 fn record_stops_at_a_rate_change_and_its_file_reads_back() {
-    support::watchdog(300);
     let _serial = support::serial();
-    let mut env = TestEnv::new("rec-rate-change");
-    let node = test_node("rec-rate-change");
-    let out = env.path("rate.emgrec");
-    let mut record = start_record(&mut env, &node, &out);
-    let emg = NotifyingPublisher::<EmgFrame>::create(
-        &node,
-        &env.emg_service,
-        &ServiceSettings::EMG,
-        PublisherRole::Shared,
-    )
-    .unwrap();
+    let mut live = LiveRecord::start("rec-rate-change");
+    let emg = live.publisher::<EmgFrame>(&live.env.emg_service, &ServiceSettings::EMG);
     // 10 contiguous frames of 2 samples at 2 kHz (1 ms each), then one at 4 kHz.
     for seq in 0..11_u64 {
         let mut frame = EmgFrame::zeroed();
@@ -234,16 +258,16 @@ fn record_stops_at_a_rate_change_and_its_file_reads_back() {
         (frame.n_channels, frame.n_samples) = (N_CHANNELS as u32, 2);
         emg.publish(&frame).unwrap();
     }
-    let line = one_error_line(&mut record);
+    let line = one_error_line(&mut live.record);
     for needle in [
-        s(&out),
+        s(&live.out),
         "recording stopped at EMG frame seq 10",
         "4000 Hz",
         "the file holds the 10 frames before it",
     ] {
         assert!(line.contains(needle), "`{needle}` not in: {line}");
     }
-    let read = Recording::load(&out).expect("the recording reads back");
+    let read = Recording::load(&live.out).expect("the recording reads back");
     assert_eq!(read.emg.n_samples(), 20);
 }
 
@@ -251,19 +275,9 @@ fn record_stops_at_a_rate_change_and_its_file_reads_back() {
 /// refuses, and exit code 0. Now it is an error, and no file is left.
 #[test]
 fn record_of_torque_without_emg_is_an_error_and_leaves_no_file() {
-    support::watchdog(300);
     let _serial = support::serial();
-    let mut env = TestEnv::new("rec-no-emg");
-    let node = test_node("rec-no-emg");
-    let out = env.path("no-emg.emgrec");
-    let mut record = start_record(&mut env, &node, &out);
-    let torque = NotifyingPublisher::<TorqueSample>::create(
-        &node,
-        &env.torque_service,
-        &ServiceSettings::TORQUE,
-        PublisherRole::Shared,
-    )
-    .unwrap();
+    let mut live = LiveRecord::start("rec-no-emg");
+    let torque = live.publisher::<TorqueSample>(&live.env.torque_service, &ServiceSettings::TORQUE);
     for seq in 0..5 {
         torque
             .publish(&TorqueSample {
@@ -273,11 +287,11 @@ fn record_of_torque_without_emg_is_an_error_and_leaves_no_file() {
             .unwrap();
     }
     // Queued before the signal, so received: `record` drains once more after a stop.
-    record.signal(libc::SIGTERM);
-    let line = one_error_line(&mut record);
+    live.record.signal(libc::SIGTERM);
+    let line = one_error_line(&mut live.record);
     assert!(line.contains("no EMG frame arrived"), "{line}");
     assert!(line.contains("5 joint states and torque samples"), "{line}");
-    assert!(!out.exists(), "an unreadable file was left");
+    assert!(!live.out.exists(), "an unreadable file was left");
 }
 
 /// An interface CSV of `rows` samples at `rate_hz`, all channels at 0.1 mV, the elbow at 90°.
@@ -397,4 +411,47 @@ fn native_frame_errors_give_the_frames_byte_offset() {
             ],
         );
     }
+}
+
+/// Defect 23: `offline` on a 39 MB CSV (120 s of 6 channels at 2 kHz, values printed in full
+/// as any exporter does) held the text, a row of cells per line and then the samples: a peak
+/// of 2.7 times the file. The CSV is now streamed and only its numbers kept (8 bytes per cell
+/// of about 20 characters, so under half the file), on top of the process's own ~8 MB. The
+/// bound, 1.0 times the file, is what reading the text whole would take before parsing a single
+/// number; it leaves a third of the file as margin over the 0.63 measured.
+#[test]
+fn offline_on_a_large_csv_peaks_below_the_file_size() {
+    let env = TestEnv::new("csv-peak");
+    let input = env.path("large.csv");
+    let mut text = String::from("time_s,elbow_angle_deg");
+    for m in support::MUSCLES {
+        text += &format!(",{m}_emg_v");
+    }
+    text.push('\n');
+    let n_samples = 240_000;
+    for i in 0..n_samples {
+        let t = i as f64 / FS_HZ;
+        text += &format!("{t},{}", 90.0 + 30.0 * t.sin());
+        for c in 0..6 {
+            let f_hz = 60.0 + 37.0 * c as f64;
+            text += &format!(",{}", 1e-4 * (std::f64::consts::TAU * f_hz * t).sin());
+        }
+        text.push('\n');
+    }
+    std::fs::write(&input, &text).unwrap();
+    let file_bytes = text.len() as u64;
+    drop(text);
+    let output = env.path("out.csv");
+    let args = ["offline", "--input", s(&input), "--output", s(&output)];
+    let finished = run_bounded(&env, &args, 4 << 30);
+    assert_eq!(finished.code, Some(0), "{}", finished.stderr);
+    let ratio = finished.max_rss_bytes as f64 / file_bytes as f64;
+    println!(
+        "offline on a {file_bytes}-byte CSV: peak RSS {} bytes, {ratio:.2} times the file",
+        finished.max_rss_bytes
+    );
+    assert!(ratio < 1.0, "peak RSS {ratio:.2} times the file size");
+    // Every tick of the 120 s is in the output: one row per ms, and the header.
+    let rows = std::fs::read_to_string(&output).unwrap().lines().count();
+    assert_eq!(rows, n_samples / 2 + 1);
 }

@@ -4,41 +4,57 @@
 //! Without any `<M>_emg_v` column every other numeric column becomes a channel (unit unknown).
 //! An empty `elbow_angle_deg` cell is a gap in the angle; an empty EMG cell is an error.
 
+use std::io::Read;
 use std::path::Path;
 
 use super::data::Recording;
 use super::error::RecordingError;
-use super::timed_columns::{csv_error, parse_cell, AngleColumn, LineCounter, Row, Table};
+use super::timed_columns::{csv_error, parse_cell, AngleColumn, LineCounter, TimedColumns};
 
 /// Name of the time column, in seconds.
 pub const TIME_COLUMN: &str = "time_s";
 /// Name of the optional angle column, in degrees.
 pub const ANGLE_COLUMN: &str = "elbow_angle_deg";
 
-/// Parses a CSV recording; `path` names it in messages.
+/// Parses a CSV recording held in memory; `path` names it in messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
-    let mut lines = LineCounter::new(bytes);
+    parse_stream(bytes, path)
+}
 
+/// Parses a CSV recording as it is read, holding only its numbers; `path` names it in messages.
+pub fn parse_stream(source: impl Read, path: &Path) -> Result<Recording, RecordingError> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
         .trim(csv::Trim::All)
-        .from_reader(bytes);
-    let columns: Vec<String> = reader
-        .headers()
-        .map_err(|e| csv_error(path, &mut lines, e))?
-        .iter()
-        .map(|h| h.trim_start_matches('\u{feff}').to_string())
-        .collect();
-    let mut rows = Vec::new();
+        .from_reader(LineCounter::new(source));
+    let headers = reader.headers().map(|h| {
+        h.iter()
+            .map(|h| h.trim_start_matches('\u{feff}').to_string())
+            .collect::<Vec<String>>()
+    });
+    let columns = match headers {
+        Ok(columns) => columns,
+        Err(e) => return Err(csv_error(path, reader.get_mut(), e)),
+    };
+    let mut table = TimedColumns::new(path, columns, 1, &[TIME_COLUMN], |columns| {
+        columns
+            .iter()
+            .position(|c| c == ANGLE_COLUMN)
+            .map(|index| AngleColumn { index, to_deg: 1.0 })
+    })?;
     let mut record = csv::StringRecord::new();
+    let mut cells = Vec::new();
     loop {
         match reader.read_record(&mut record) {
             Ok(false) => break,
             Ok(true) => {}
-            Err(e) => return Err(csv_error(path, &mut lines, e)),
+            Err(e) => return Err(csv_error(path, reader.get_mut(), e)),
         }
-        let line = lines.line_at(record.position().map_or(0, |p| p.byte()));
+        let line = reader
+            .get_mut()
+            .line_at(record.position().map_or(0, |p| p.byte()));
+        let columns = table.columns();
         if record.len() != columns.len() {
             return Err(RecordingError::RowLength {
                 path: path.to_path_buf(),
@@ -47,34 +63,20 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
                 expected: columns.len(),
             });
         }
-        let cells = record
-            .iter()
-            .enumerate()
-            .map(|(i, text)| {
-                parse_cell(text).map_err(|problem| RecordingError::TextCell {
-                    path: path.to_path_buf(),
-                    line,
-                    column: i + 1,
-                    column_name: columns[i].clone(),
-                    problem,
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        rows.push(Row { line, cells });
+        cells.clear();
+        for (i, text) in record.iter().enumerate() {
+            let cell = parse_cell(text).map_err(|problem| RecordingError::TextCell {
+                path: path.to_path_buf(),
+                line,
+                column: i + 1,
+                column_name: columns[i].clone(),
+                problem,
+            })?;
+            cells.push(cell);
+        }
+        table.push_row(line, &cells)?;
     }
-    let table = Table {
-        path,
-        columns,
-        header_line: 1,
-        rows,
-    };
-    let time_index = table.require(TIME_COLUMN)?;
-    let angle = table
-        .columns
-        .iter()
-        .position(|c| c == ANGLE_COLUMN)
-        .map(|index| AngleColumn { index, to_deg: 1.0 });
-    table.into_recording(time_index, angle)
+    table.into_recording()
 }
 
 #[cfg(test)]
@@ -115,6 +117,39 @@ mod tests {
     fn a_skipped_row_is_an_error_naming_its_line() {
         let e = parse_str("time_s,x_emg_v\n0,1\n0.001,1\n0.003,1\n0.004,1\n").unwrap_err();
         assert!(e.to_string().contains("line 4"), "{e}");
+    }
+
+    /// A reader that hands out at most 3 bytes per read, so records and line ends straddle
+    /// reads as they do at the csv crate's buffer boundary in a large file.
+    struct Trickle<'a>(&'a [u8]);
+
+    impl Read for Trickle<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = buf.len().min(3).min(self.0.len());
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_stream_gives_the_lines_and_values_of_the_same_bytes_in_memory() {
+        let text = "time_s,x_emg_v\r\n0,1\r\n\r\n0.001,2\r\n0.002,x\r\n";
+        let path = Path::new("t.csv");
+        let streamed = parse_stream(Trickle(text.as_bytes()), path).unwrap_err();
+        assert_eq!(
+            streamed.to_string(),
+            parse_str(text).unwrap_err().to_string()
+        );
+        assert!(
+            streamed.to_string().contains("line 5, column 2"),
+            "{streamed}"
+        );
+        let good = "time_s,x_emg_v\n0,1\n0.001,2\n";
+        assert_eq!(
+            parse_stream(Trickle(good.as_bytes()), path).unwrap(),
+            parse_str(good).unwrap()
+        );
     }
 
     #[test]

@@ -11,7 +11,9 @@
 //! | native (`.emgrec`) | [`native`] | EMG blocks | joint states |
 //!
 //! Every reader parses bytes already in memory, so the fuzz targets (`fuzz/`) drive exactly the
-//! code that [`Recording::load`] runs. Bad input gives a [`RecordingError`], never a panic.
+//! code that [`Recording::load`] runs; the CSV reader, whose files are the largest, parses a
+//! stream as well (`load` streams a regular CSV file through the same code). Bad input gives a
+//! [`RecordingError`], never a panic.
 
 pub mod biosppy_text;
 pub mod c3d;
@@ -25,12 +27,16 @@ pub mod opensim;
 mod timed_columns;
 pub mod uci_text;
 
+use std::io::Read as _;
 use std::path::Path;
 
 use crate::config::Markers;
 
 pub use data::{AngleTrack, EmgData, LoadWarning, Recording};
 pub use error::RecordingError;
+
+/// How much of a file's start [`Format::detect`] looks at.
+pub const DETECT_BYTES: usize = 4096;
 
 /// The file formats [`Recording::load`] knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,13 +54,14 @@ impl Format {
     /// Chooses the format: the native magic first, then the extension (`.c3d`, `.sto`/`.mot`,
     /// `.csv` with a `Devices` first line for Vicon Nexus), then the first lines of a text file
     /// (`File Name:` UCI, `#` BioSPPy, an `endheader` line OpenSim), then the C3D key byte.
+    /// Only the first [`DETECT_BYTES`] of `bytes` are looked at.
     pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
         let extension = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
             .unwrap_or_default();
-        let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+        let head = String::from_utf8_lossy(&bytes[..bytes.len().min(DETECT_BYTES)]);
         let first_line = head
             .lines()
             .next()
@@ -100,11 +107,31 @@ impl Recording {
         markers: &Markers,
     ) -> Result<Recording, RecordingError> {
         let path = path.as_ref();
-        let bytes = crate::input_file::read(path)?;
-        let format = Format::detect(path, &bytes).ok_or_else(|| RecordingError::UnknownFormat {
+        let mut input = crate::input_file::open(path)?;
+        // A regular CSV file, whose size `open` has checked, is streamed: its text is never
+        // held whole, only its numbers (about half its size). Anything else is read whole
+        // first, so a device or a pipe meets the size limit before its format is judged.
+        if input.is_regular() {
+            let head = input.read_head(DETECT_BYTES)?;
+            if Format::detect(path, &head) == Some(Format::Csv) {
+                let source = std::io::Cursor::new(head).chain(input.into_stream());
+                return with_samples(interface_csv::parse_stream(source, path)?, path);
+            }
+            return Self::from_bytes_detected(&input.read_rest(head)?, path, markers);
+        }
+        Self::from_bytes_detected(&input.read_rest(Vec::new())?, path, markers)
+    }
+
+    /// [`from_bytes`](Self::from_bytes) in the format [`Format::detect`] chooses.
+    fn from_bytes_detected(
+        bytes: &[u8],
+        path: &Path,
+        markers: &Markers,
+    ) -> Result<Recording, RecordingError> {
+        let format = Format::detect(path, bytes).ok_or_else(|| RecordingError::UnknownFormat {
             path: path.to_path_buf(),
         })?;
-        Self::from_bytes(&bytes, path, format, markers)
+        Self::from_bytes(bytes, path, format, markers)
     }
 
     /// Parses a file already in memory; `path` only names it in messages.
@@ -123,13 +150,18 @@ impl Recording {
             Format::UciText => uci_text::parse(bytes, path)?,
             Format::Native => native::NativeFile::parse(bytes, path)?.into_recording(path)?,
         };
-        if recording.emg.n_samples() == 0 {
-            return Err(RecordingError::NoSamples {
-                path: path.to_path_buf(),
-            });
-        }
-        Ok(recording)
+        with_samples(recording, path)
     }
+}
+
+/// `recording`, unless it holds no EMG samples.
+fn with_samples(recording: Recording, path: &Path) -> Result<Recording, RecordingError> {
+    if recording.emg.n_samples() == 0 {
+        return Err(RecordingError::NoSamples {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(recording)
 }
 
 #[cfg(test)]

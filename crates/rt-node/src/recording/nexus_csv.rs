@@ -23,34 +23,29 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
         .has_headers(false)
         .flexible(true)
         .trim(csv::Trim::All)
-        .from_reader(bytes);
-    let mut lines = LineCounter::new(bytes);
+        .from_reader(LineCounter::new(bytes));
     let mut record = csv::StringRecord::new();
-    // The next row and its line, or `None` at the end of the file.
-    let mut next_row =
-        |lines: &mut LineCounter| -> Result<Option<(u64, csv::StringRecord)>, RecordingError> {
-            match reader.read_record(&mut record) {
-                Ok(true) => Ok(Some((
-                    lines.line_at(record.position().map_or(0, |p| p.byte())),
-                    record.clone(),
-                ))),
-                Ok(false) => Ok(None),
-                Err(e) => Err(csv_error(path, lines, e)),
+    // The next row and its line, or at the end of the file `Err` with the last line.
+    let mut next_row = || -> Result<Result<(u64, csv::StringRecord), u64>, RecordingError> {
+        match reader.read_record(&mut record) {
+            Ok(true) => {
+                let byte = record.position().map_or(0, |p| p.byte());
+                Ok(Ok((reader.get_mut().line_at(byte), record.clone())))
             }
-        };
-    let mut header_row = |lines: &mut LineCounter, expect: &str| {
-        next_row(lines)?.ok_or_else(|| {
-            header_error(
-                lines.line_at(u64::MAX),
-                format!("file ends before the {expect} row"),
-            )
+            Ok(false) => Ok(Err(reader.get_mut().line_at(u64::MAX))),
+            Err(e) => Err(csv_error(path, reader.get_mut(), e)),
+        }
+    };
+    let mut header_row = |expect: &str| {
+        next_row()?.map_err(|last_line| {
+            header_error(last_line, format!("file ends before the {expect} row"))
         })
     };
-    let (line, devices) = header_row(&mut lines, "Devices")?;
+    let (line, devices) = header_row("Devices")?;
     if devices.get(0).map(|s| s.trim_start_matches('\u{feff}')) != Some("Devices") {
         return Err(header_error(line, "first row is not `Devices`".into()));
     }
-    let (line, rate_row) = header_row(&mut lines, "rate")?;
+    let (line, rate_row) = header_row("rate")?;
     let rate_text = rate_row.get(0).unwrap_or("");
     let sample_rate_hz = rate_text
         .parse::<f64>()
@@ -65,8 +60,8 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
                 ),
             )
         })?;
-    header_row(&mut lines, "device-name")?;
-    let (names_line, names) = header_row(&mut lines, "channel-name")?;
+    header_row("device-name")?;
+    let (names_line, names) = header_row("channel-name")?;
     if names.get(0) != Some("Frame") || names.get(1) != Some("Sub Frame") {
         return Err(header_error(
             names_line,
@@ -74,7 +69,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
         ));
     }
     let labels: Vec<String> = names.iter().skip(2).map(str::to_string).collect();
-    let (_, units_row) = header_row(&mut lines, "units")?;
+    let (_, units_row) = header_row("units")?;
     let mut units = Vec::with_capacity(labels.len());
     let mut factors = Vec::with_capacity(labels.len());
     for c in 0..labels.len() {
@@ -86,7 +81,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
 
     let mut samples = Vec::new();
     let mut previous: Option<(f64, f64)> = None; // (frame, sub frame)
-    while let Some((line, record)) = next_row(&mut lines)? {
+    while let Ok((line, record)) = next_row()? {
         // A row of empty cells, or a section title such as `Trajectories`, ends the section
         // (the csv crate skips blank lines).
         let is_title = record.len() == 1 && parse_cell(&record[0]).is_err();

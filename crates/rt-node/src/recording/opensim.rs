@@ -16,7 +16,7 @@ use std::path::Path;
 
 use super::data::Recording;
 use super::error::RecordingError;
-use super::timed_columns::{parse_cell, shorten, text_of, AngleColumn, Row, Table};
+use super::timed_columns::{parse_cell, shorten, text_of, AngleColumn, TimedColumns};
 
 /// Angle column in degrees whatever the header says.
 const ANGLE_DEG_COLUMN: &str = "elbow_angle_deg";
@@ -105,13 +105,36 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
         }
     }
 
-    let mut rows = Vec::new();
+    let find = |columns: &[String], name: &str| columns.iter().position(|c| c == name);
+    let mut table = TimedColumns::new(
+        path,
+        columns,
+        header_line as u64,
+        &["time", "time_s"],
+        |columns| match (
+            find(columns, ANGLE_DEG_COLUMN),
+            find(columns, ELBOW_COORDINATE),
+        ) {
+            (Some(index), _) => Some(AngleColumn { index, to_deg: 1.0 }),
+            (None, Some(index)) => Some(AngleColumn {
+                index,
+                to_deg: if in_degrees {
+                    1.0
+                } else {
+                    180.0 / std::f64::consts::PI
+                },
+            }),
+            (None, None) => None,
+        },
+    )?;
+    let mut cells = Vec::new();
     for (line_no, line) in lines {
         let line = line.trim_end();
         if line.trim().is_empty() {
             continue;
         }
         let texts = split(line);
+        let columns = table.columns();
         if texts.len() != columns.len() {
             return Err(RecordingError::RowLength {
                 path: path.to_path_buf(),
@@ -120,62 +143,28 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Recording, RecordingError> {
                 expected: columns.len(),
             });
         }
-        let cells = texts
-            .iter()
-            .enumerate()
-            .map(|(i, t)| {
-                parse_cell(t).map_err(|problem| RecordingError::TextCell {
-                    path: path.to_path_buf(),
-                    line: line_no as u64,
-                    column: i + 1,
-                    column_name: columns[i].clone(),
-                    problem,
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        rows.push(Row {
-            line: line_no as u64,
-            cells,
-        });
+        cells.clear();
+        for (i, t) in texts.iter().enumerate() {
+            let cell = parse_cell(t).map_err(|problem| RecordingError::TextCell {
+                path: path.to_path_buf(),
+                line: line_no as u64,
+                column: i + 1,
+                column_name: columns[i].clone(),
+                problem,
+            })?;
+            cells.push(cell);
+        }
+        table.push_row(line_no as u64, &cells)?;
     }
     if let Some((line, n)) = declared_rows {
-        if n != rows.len() {
+        if n != table.rows() {
             return Err(header_error(
                 line,
-                format!("header declares {n} rows, the table has {}", rows.len()),
+                format!("header declares {n} rows, the table has {}", table.rows()),
             ));
         }
     }
-
-    let table = Table {
-        path,
-        columns,
-        header_line: header_line as u64,
-        rows,
-    };
-    let time_index = table
-        .columns
-        .iter()
-        .position(|c| c == "time" || c == "time_s")
-        .ok_or_else(|| RecordingError::MissingColumn {
-            path: path.to_path_buf(),
-            line: header_line as u64,
-            column: "time".into(),
-        })?;
-    let find = |name: &str| table.columns.iter().position(|c| c == name);
-    let angle = match (find(ANGLE_DEG_COLUMN), find(ELBOW_COORDINATE)) {
-        (Some(index), _) => Some(AngleColumn { index, to_deg: 1.0 }),
-        (None, Some(index)) => Some(AngleColumn {
-            index,
-            to_deg: if in_degrees {
-                1.0
-            } else {
-                180.0 / std::f64::consts::PI
-            },
-        }),
-        (None, None) => None,
-    };
-    table.into_recording(time_index, angle)
+    table.into_recording()
 }
 
 #[cfg(test)]
