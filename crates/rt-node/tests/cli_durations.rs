@@ -132,7 +132,11 @@ fn record_for_the_longest_allowed_time_keeps_recording_until_sigterm() {
     );
     record.signal(libc::SIGTERM);
     let status = record.wait(Duration::from_secs(10));
-    assert!(status.success(), "{status}: {}", record.stderr_text());
+    // Ended by the signal: nothing was published, so there is nothing to record and no file
+    // (issue 15, defect 14: a file without EMG would be unreadable).
+    let stderr = record.stderr_text();
+    assert_eq!(status.code(), Some(2), "{status}: {stderr}");
+    assert!(stderr.contains("no EMG frame arrived"), "{stderr}");
 }
 
 /// Issue 15, defect 16. At the slowest speed allowed (0.001) a tick is due every second, so a
