@@ -1,6 +1,7 @@
 //! The project's own recording format, written by `rt-node record` and read by `replay`:
-//! the container and its types in `format`, [`NativeFile`] reads it, [`NativeWriter`] writes it
-//! frame by frame, and [`NativeRecorder`] writes it from live messages.
+//! the container and its types in `format`, where records fall in time in `timeline`,
+//! [`NativeFile`] reads it, [`NativeWriter`] writes it frame by frame, and [`NativeRecorder`]
+//! writes it from live messages, checking each against the reader's rules first.
 //!
 //! Layout (all integers little-endian):
 //!
@@ -21,7 +22,9 @@
 //! [`LoadWarning::Truncated`](super::LoadWarning::Truncated); a frame whose length or payload
 //! fails its CRC, whose length exceeds [`MAX_FRAME_BYTES`] or whose payload does not decode is an
 //! error naming the frame index and byte offset. The length has a CRC of its own so that a
-//! damaged length pointing past the end of the file is not mistaken for a cut file.
+//! damaged length pointing past the end of the file is not mistaken for a cut file. A gap
+//! between EMG blocks is filled with NaN so later samples keep their time, up to a bound on all
+//! gaps together (2^24 values); a file past it is refused, naming the frame and the gap.
 //!
 //! Compatibility: a file is read only by a build with the same [`FORMAT_VERSION`] and
 //! [`MSG_VERSION`]; there is no promise across versions.
@@ -29,6 +32,7 @@
 mod format;
 mod reader;
 mod recorder;
+mod timeline;
 mod writer;
 
 /// The message layouts' version (interfaces.md), which the records mirror.
@@ -38,5 +42,5 @@ pub use format::{
     MAX_FRAME_BYTES,
 };
 pub use reader::{NativeFile, Truncation};
-pub use recorder::NativeRecorder;
+pub use recorder::{NativeRecorder, MAX_PENDING_RECORDS};
 pub use writer::NativeWriter;

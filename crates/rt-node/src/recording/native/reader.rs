@@ -5,16 +5,12 @@ use std::path::Path;
 
 use super::format::{
     interface_muscle_order, NativeHeader, NativeRecord, FORMAT_VERSION, FRAME_HEAD_BYTES, MAGIC,
-    MAX_FRAME_BYTES, PREAMBLE_BYTES,
+    MAX_FRAME_BYTES, MAX_SAMPLE_RATE_HZ, PREAMBLE_BYTES,
 };
+use super::timeline::{EmgTimeline, JointTimeline};
 use crate::messages::MSG_VERSION;
 use crate::recording::data::{AngleTrack, EmgData, LoadWarning, Recording};
 use crate::recording::error::RecordingError;
-
-/// Highest EMG rate a header may state; anything above is a damaged header.
-const MAX_SAMPLE_RATE_HZ: f64 = 1.0e6;
-/// A gap between EMG blocks longer than this many samples is an error rather than NaN filling.
-const MAX_GAP_SAMPLES: u64 = 10_000_000;
 
 /// Where a cut file stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,6 +28,8 @@ pub struct Truncation {
 pub struct NativeFile {
     pub header: NativeHeader,
     pub records: Vec<NativeRecord>,
+    /// Byte offset of each record's frame in the file, for messages.
+    pub offsets: Vec<u64>,
     /// `Some` if the file ends inside a frame.
     pub truncation: Option<Truncation>,
 }
@@ -47,19 +45,15 @@ impl NativeFile {
     /// Decodes a native file held in memory; `path` names it in messages.
     pub fn parse(data: &[u8], path: &Path) -> Result<NativeFile, RecordingError> {
         let (header, header_end) = read_header(data, path)?;
-        let (records, truncation) = read_frames(data, header_end, path)?;
-        Ok(NativeFile {
-            header,
-            records,
-            truncation,
-        })
+        read_frames(header, data, header_end, path)
     }
 
     /// The EMG blocks as one uniform stream (NaN across a gap between blocks, with a warning),
     /// the joint states as the angle track; torque records are not part of a [`Recording`].
     pub fn into_recording(self, path: &Path) -> Result<Recording, RecordingError> {
         let n_channels = self.header.channel_labels.len();
-        let rate = self.header.sample_rate_hz;
+        let mut emg_clock = EmgTimeline::new(self.header.sample_rate_hz, n_channels);
+        let mut joint_clock = JointTimeline::default();
         let mut samples: Vec<f64> = Vec::new();
         let mut t0_ns: Option<u64> = None;
         let mut angle = AngleTrack {
@@ -72,61 +66,24 @@ impl NativeFile {
             let frame_error = |problem: String| RecordingError::NativeFrame {
                 path: path.to_path_buf(),
                 frame_index: index as u64,
-                byte_offset: 0,
+                byte_offset: self.offsets[index],
                 problem,
             };
             match record {
                 NativeRecord::Emg(block) => {
-                    if block.n_channels as usize != n_channels
-                        || block.samples.len() % n_channels.max(1) != 0
-                    {
-                        return Err(frame_error(format!(
-                            "EMG block of {} channels and {} values; the header has {n_channels} channels",
-                            block.n_channels,
-                            block.samples.len()
-                        )));
-                    }
-                    let rate_error = (block.sample_rate_hz as f64 - rate).abs() / rate;
-                    // f32 against the header's f64: 1e-6 is ten f32 roundings.
-                    let rate_matches = rate_error <= 1e-6; // false for NaN
-                    if !rate_matches {
-                        return Err(frame_error(format!(
-                            "EMG block at {} Hz; the header says {rate} Hz",
-                            block.sample_rate_hz
-                        )));
-                    }
-                    let t0 = *t0_ns.get_or_insert(block.t_ns);
-                    let have = (samples.len() / n_channels.max(1)) as f64;
-                    let position = (block.t_ns as f64 - t0 as f64) * 1e-9 * rate;
-                    let gap = (position - have).round();
-                    if gap < 0.0 {
-                        return Err(frame_error(format!(
-                            "EMG block at {} ns overlaps the previous one",
-                            block.t_ns
-                        )));
-                    }
-                    if gap > 0.0 {
-                        if gap > MAX_GAP_SAMPLES as f64 {
-                            return Err(frame_error(format!(
-                                "gap of {gap} samples before this EMG block"
-                            )));
-                        }
+                    let gap = emg_clock.place(block).map_err(frame_error)?;
+                    t0_ns.get_or_insert(block.t_ns);
+                    if gap > 0 {
                         warnings.push(LoadWarning::EmgGap {
                             frame_index: index as u64,
-                            missing_samples: gap as u64,
+                            missing_samples: gap,
                         });
                         samples.resize(samples.len() + gap as usize * n_channels, f64::NAN);
                     }
                     samples.extend(block.samples.iter().map(|&v| v as f64));
                 }
                 NativeRecord::Joint(joint) => {
-                    let t_s = joint.t_ns as f64 * 1e-9;
-                    if angle.times_s.last().is_some_and(|&last| t_s <= last) {
-                        return Err(frame_error(format!(
-                            "joint state at {} ns does not advance",
-                            joint.t_ns
-                        )));
-                    }
+                    let t_s = joint_clock.place(joint).map_err(frame_error)?;
                     angle.times_s.push(t_s);
                     angle.elbow_angle_deg.push(joint.angle_rad.to_degrees());
                 }
@@ -143,7 +100,7 @@ impl NativeFile {
         Ok(Recording {
             source: path.to_path_buf(),
             emg: EmgData {
-                sample_rate_hz: rate,
+                sample_rate_hz: self.header.sample_rate_hz,
                 labels: self.header.channel_labels,
                 units: self.header.units,
                 t0_s: t0_ns.unwrap_or(0) as f64 * 1e-9,
@@ -268,13 +225,16 @@ fn header_error(
     }
 }
 
-/// The frames from `offset` to the end of the file, and where a cut file stopped.
+/// The file under `header`: the frames from `offset` to the end, the byte offset of each, and
+/// where a cut file stopped.
 fn read_frames(
+    header: NativeHeader,
     data: &[u8],
     mut offset: usize,
     path: &Path,
-) -> Result<(Vec<NativeRecord>, Option<Truncation>), RecordingError> {
+) -> Result<NativeFile, RecordingError> {
     let mut records = Vec::new();
+    let mut offsets = Vec::new();
     let mut truncation = None;
     while offset < data.len() {
         let frame_error = |problem: String| RecordingError::NativeFrame {
@@ -321,9 +281,15 @@ fn read_frames(
             )));
         }
         records.push(record);
+        offsets.push(offset as u64);
         offset = frame_end;
     }
-    Ok((records, truncation))
+    Ok(NativeFile {
+        header,
+        records,
+        offsets,
+        truncation,
+    })
 }
 
 fn u32_at(data: &[u8], offset: usize) -> u32 {
