@@ -271,3 +271,31 @@ fn the_writer_refuses_a_block_that_does_not_fill_whole_samples() {
     );
     assert_eq!(writer.finish().unwrap(), 0);
 }
+
+/// MSG_VERSION 2 only added status bits, so a file recorded under version 1 reads; a version
+/// this build does not know is refused, naming the field.
+#[test]
+fn a_file_of_an_older_message_version_with_the_same_layouts_reads() {
+    for (version, readable) in [
+        (1, true),
+        (rt_node::messages::MSG_VERSION, true),
+        (99, false),
+    ] {
+        let path = temp_path(&format!("version{version}.emgrec"));
+        let header = NativeHeader {
+            msg_version: version,
+            ..header()
+        };
+        let mut writer = NativeWriter::create(&path, &header).unwrap();
+        for r in &records() {
+            writer.write_frame(r).unwrap();
+        }
+        writer.finish().unwrap();
+        let result = NativeFile::parse(&std::fs::read(&path).unwrap(), &path);
+        match (readable, result) {
+            (true, Ok(file)) => assert_eq!(file.records.len(), records().len()),
+            (false, Err(e)) => assert!(e.to_string().contains("msg_version"), "{e}"),
+            (_, other) => panic!("version {version}: {other:?}"),
+        }
+    }
+}

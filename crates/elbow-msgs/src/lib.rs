@@ -51,6 +51,10 @@ use iceoryx2::prelude::ZeroCopySend;
 /// 2 added `ANGLE_FAULT`, `CLOCK_SKEW` and `EMG_OVERFLOW`; the layouts are those of 1.
 pub const MSG_VERSION: u32 = 2;
 
+/// The oldest `MSG_VERSION` whose layouts are those of [`MSG_VERSION`]: data written under any
+/// version from this one on (a recording, say) reads as data of this version.
+pub const OLDEST_SAME_LAYOUT_VERSION: u32 = 1;
+
 /// Most EMG channels one [`EmgFrame`] carries.
 pub const MAX_CHANNELS: usize = 16;
 

@@ -337,10 +337,10 @@ fn run_sequence(config: &Config, limits: &Limits, events: &[Event]) -> Result<us
             return breach("its tick knew no joint state");
         };
         let j = used.state;
-        if !(j.angle_rad >= limits.min_angle_rad && j.angle_rad <= limits.max_angle_rad) {
+        if !(limits.min_angle_rad..=limits.max_angle_rad).contains(&j.angle_rad) {
             return breach("the angle used is out of range or not finite");
         }
-        if !(j.velocity_rad_s.abs() <= limits.max_velocity_rad_s) {
+        if !(0.0..=limits.max_velocity_rad_s).contains(&j.velocity_rad_s.abs()) {
             return breach("the velocity used is beyond the bound or not finite");
         }
         // The EMG's delay: the tick's newest sample (the frame's first: it completes the tick

@@ -24,7 +24,7 @@ pub(super) const FRAME_HEAD_BYTES: usize = 12;
 /// What the file holds, stated once before the frames.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NativeHeader {
-    /// Must equal [`MSG_VERSION`].
+    /// [`MSG_VERSION`] when written; a reader takes any version with the same layouts.
     pub msg_version: u32,
     /// Rate of the EMG blocks.
     pub sample_rate_hz: f64,

@@ -26,8 +26,9 @@
 //! between EMG blocks is filled with NaN so later samples keep their time, up to a bound on all
 //! gaps together (2^24 values); a file past it is refused, naming the frame and the gap.
 //!
-//! Compatibility: a file is read only by a build with the same [`FORMAT_VERSION`] and
-//! [`MSG_VERSION`]; there is no promise across versions.
+//! Compatibility: a file is read only by a build with the same [`FORMAT_VERSION`] and a
+//! [`MSG_VERSION`] whose layouts are the file's (from `OLDEST_SAME_LAYOUT_VERSION` on); there
+//! is no promise beyond.
 
 mod format;
 mod reader;

@@ -8,7 +8,7 @@ use super::format::{
     MAX_FRAME_BYTES, MAX_SAMPLE_RATE_HZ, PREAMBLE_BYTES,
 };
 use super::timeline::{EmgTimeline, JointTimeline};
-use crate::messages::MSG_VERSION;
+use crate::messages::{MSG_VERSION, OLDEST_SAME_LAYOUT_VERSION};
 use crate::recording::data::{AngleTrack, EmgData, LoadWarning, Recording};
 use crate::recording::error::RecordingError;
 
@@ -168,15 +168,18 @@ fn read_header(data: &[u8], path: &Path) -> Result<(NativeHeader, usize), Record
     Ok((header, header_end))
 }
 
-/// A decoded header this build can read records under: same `MSG_VERSION` and muscle order, a
-/// plausible rate, a unit per channel.
+/// A decoded header this build can read records under: a `MSG_VERSION` with this build's
+/// layouts, the same muscle order, a plausible rate, a unit per channel.
 fn check_header(header: &NativeHeader, path: &Path) -> Result<(), RecordingError> {
     let error =
         |field: &'static str, problem: String| header_error(path, PREAMBLE_BYTES, field, problem);
-    if header.msg_version != MSG_VERSION {
+    if !(OLDEST_SAME_LAYOUT_VERSION..=MSG_VERSION).contains(&header.msg_version) {
         return Err(error(
             "msg_version",
-            format!("{}, this build reads {MSG_VERSION}", header.msg_version),
+            format!(
+                "{}, this build reads {OLDEST_SAME_LAYOUT_VERSION}..={MSG_VERSION}",
+                header.msg_version
+            ),
         ));
     }
     if header.muscle_order != interface_muscle_order() {
