@@ -1,6 +1,7 @@
 //! The `rt-node` command line (contract: `shared/spec/interfaces.md`). One subcommand, one
 //! module under `commands/`.
 
+use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
@@ -39,6 +40,8 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Writes a seeded synthetic sEMG recording with a known answer (the demo's recording).
     Synth(SynthArgs),
+    /// The live view: a web page, a Foxglove server and a UDP/JSON stream of the torque.
+    Monitor(MonitorArgs),
     /// Latency benchmark: EMG source, node and subscribers as real processes over iceoryx2.
     BenchLatency(BenchLatencyArgs),
     /// One process of `bench-latency` (started by the harness, not by hand).
@@ -183,6 +186,23 @@ pub struct SynthArgs {
     pub rate_hz: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+}
+
+#[derive(Debug, Args)]
+pub struct MonitorArgs {
+    /// Send every torque sample as one JSON datagram (PlotJuggler's UDP server) to HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
+    pub udp: Option<SocketAddr>,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+}
+
+/// A `HOST:PORT` flag: an IP address or a name this machine resolves (the first address).
+fn socket_address(text: &str) -> Result<SocketAddr, String> {
+    text.to_socket_addrs()
+        .map_err(|e| format!("{text:?} is no HOST:PORT: {e}"))?
+        .next()
+        .ok_or_else(|| format!("{text:?} resolves to no address"))
 }
 
 #[derive(Debug, Args)]

@@ -3,10 +3,13 @@
 //! test shares, in-process subscribers, and readers of what `offline` and `record` write.
 #![allow(dead_code)] // each test binary uses its own subset
 
+mod monitor_chain;
 mod offline_rows;
 mod taps;
 
 // Re-exported so every test says `support::X`; each test binary uses its own subset.
+#[allow(unused_imports)]
+pub use monitor_chain::{demo_recording, MonitorChain};
 #[allow(unused_imports)]
 pub use offline_rows::{compare, read_offline_csv, stream_tick, Comparison, OfflineRow};
 #[allow(unused_imports)]

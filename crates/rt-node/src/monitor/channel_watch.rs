@@ -1,0 +1,175 @@
+//! Every EMG channel as the monitor sees it: the node's own filter chain (designed from the
+//! same configuration) gives the envelope and the fault flags, [`ChannelQuality`] the quality
+//! figures. This is how the page names the channel behind CHANNEL_FAULT: the node's status word
+//! says only that a mapped channel is at fault.
+
+use emg_filter::{ChainBank, ChainConfig, FaultFlags, Row, MAX_BANK_CHANNELS};
+
+use super::quality::{ChannelQuality, QualityFigures};
+use crate::messages::{EmgFrame, MAX_CHANNELS};
+
+/// A fault within this much EMG time still names its channel: the node's CHANNEL_FAULT lasts a
+/// tick, a person needs to see it.
+const RECENT_FAULT_S: f64 = 0.1;
+
+/// The chains and statistics of the channels the stream carries.
+pub struct ChannelWatch {
+    chain: ChainConfig,
+    stream: Option<Stream>,
+}
+
+/// What is kept for one stream rate and channel count; a change of either starts anew.
+struct Stream {
+    rate_hz: f32,
+    bank: ChainBank<f64>,
+    quality: Vec<ChannelQuality>,
+    /// Samples since each channel's last fault; `None` = none yet.
+    since_fault: Vec<Option<usize>>,
+    recent_samples: usize,
+}
+
+/// One channel's row of the quality table.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct ChannelRow {
+    pub channel: usize,
+    pub envelope_v: f64,
+    #[serde(flatten)]
+    pub figures: QualityFigures,
+}
+
+impl ChannelWatch {
+    pub fn new(chain: ChainConfig) -> Self {
+        Self {
+            chain,
+            stream: None,
+        }
+    }
+
+    /// Filters every sample of `frame`. A frame whose rate the chain cannot be designed for, or
+    /// that carries no channel, is skipped (the node flags such a stream itself).
+    pub fn push(&mut self, frame: &EmgFrame) {
+        let channels = frame.channels_in_use().min(MAX_BANK_CHANNELS);
+        if channels == 0 {
+            return;
+        }
+        let same = self
+            .stream
+            .as_ref()
+            .is_some_and(|s| s.rate_hz == frame.sample_rate_hz && s.bank.channels() == channels);
+        if !same {
+            let rate = f64::from(frame.sample_rate_hz);
+            self.stream = ChainBank::new(&self.chain, rate, channels)
+                .ok()
+                .map(|bank| Stream {
+                    rate_hz: frame.sample_rate_hz,
+                    bank,
+                    quality: vec![ChannelQuality::new(rate); channels],
+                    since_fault: vec![None; channels],
+                    recent_samples: (rate * RECENT_FAULT_S).ceil() as usize,
+                });
+        }
+        let Some(stream) = &mut self.stream else {
+            return;
+        };
+        let mut rows = [[0.0; MAX_BANK_CHANNELS]; emg_filter::MAX_BANK_ROWS];
+        let n = frame.samples_in_use().min(rows.len());
+        for (s, row) in rows[..n].iter_mut().enumerate() {
+            fill_row(row, frame.sample_row(s).unwrap_or_default());
+        }
+        stream.bank.process_rows(&rows[..n]);
+        for (s, raw) in rows[..n].iter().enumerate() {
+            let Some(out) = stream.bank.row(s) else { break };
+            for c in 0..channels {
+                let faults = out.faults[c];
+                stream.quality[c].add(raw[c], faults);
+                let since = &mut stream.since_fault[c];
+                *since = if faults != FaultFlags::NONE {
+                    Some(0)
+                } else {
+                    since.map(|k| k + 1)
+                };
+            }
+        }
+    }
+
+    /// The newest envelope of every channel, volts.
+    pub fn envelopes(&self) -> Vec<f64> {
+        self.stream
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.bank.envelopes().to_vec())
+    }
+
+    /// Channels whose chain flagged a fault within the last [`RECENT_FAULT_S`].
+    pub fn recently_faulted(&self) -> Vec<usize> {
+        let Some(s) = &self.stream else {
+            return Vec::new();
+        };
+        s.since_fault
+            .iter()
+            .enumerate()
+            .filter(|(_, since)| since.is_some_and(|k| k < s.recent_samples))
+            .map(|(c, _)| c)
+            .collect()
+    }
+
+    /// The quality table, one row per channel.
+    pub fn rows(&self) -> Vec<ChannelRow> {
+        let Some(s) = &self.stream else {
+            return Vec::new();
+        };
+        s.quality
+            .iter()
+            .zip(s.bank.envelopes())
+            .enumerate()
+            .map(|(channel, (q, &envelope_v))| ChannelRow {
+                channel,
+                envelope_v,
+                figures: q.figures(),
+            })
+            .collect()
+    }
+}
+
+/// One sample of every carried channel into a bank row, as f64.
+fn fill_row(row: &mut Row<f64>, samples: &[f32]) {
+    for (x, &v) in row.iter_mut().zip(samples.iter().take(MAX_CHANNELS)) {
+        *x = f64::from(v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(seq: u64, value: impl Fn(usize) -> f32) -> EmgFrame {
+        let mut f = EmgFrame {
+            seq,
+            t_ns: 1_000_000_000 + seq * 1_000_000,
+            sample_rate_hz: 2000.0,
+            n_channels: 2,
+            n_samples: 2,
+            ..EmgFrame::zeroed()
+        };
+        for s in 0..2 {
+            f.set_sample(s, 0, value(seq as usize * 2 + s));
+            f.set_sample(s, 1, 1e-4 * if (seq as usize * 2 + s) % 2 == 0 { 1.0 } else { -1.0 });
+        }
+        f
+    }
+
+    #[test]
+    fn a_non_finite_channel_is_named_and_a_clean_one_is_not() {
+        let mut watch = ChannelWatch::new(ChainConfig::default());
+        for seq in 0..100 {
+            watch.push(&frame(seq, |k| if k == 150 { f32::NAN } else { 1e-4 }));
+        }
+        assert_eq!(watch.recently_faulted(), vec![0]);
+        // 0.1 s of 2 kHz later the fault is no longer recent.
+        for seq in 100..200 {
+            watch.push(&frame(seq, |k| if k % 2 == 0 { 1e-4 } else { -1e-4 }));
+        }
+        assert_eq!(watch.recently_faulted(), Vec::<usize>::new());
+        assert_eq!(watch.envelopes().len(), 2);
+        assert_eq!(watch.rows().len(), 2);
+    }
+}
