@@ -21,7 +21,8 @@ fn udp_datagrams_are_every_torque_sample_as_json() {
         .set_read_timeout(Some(Duration::from_millis(50)))
         .unwrap();
     let target = socket.local_addr().unwrap().to_string();
-    let mut chain = MonitorChain::start("monitor-udp", &["--udp", &target]);
+    let mut chain =
+        MonitorChain::start("monitor-udp", &["--udp", &target, "--http", "127.0.0.1:0"]);
 
     // The tap is drained between datagrams; both queues outlast any stall of the loop.
     let mut datagrams: Vec<serde_json::Value> = Vec::new();

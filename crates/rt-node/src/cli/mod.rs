@@ -190,6 +190,10 @@ pub struct SynthArgs {
 
 #[derive(Debug, Args)]
 pub struct MonitorArgs {
+    /// Serve the page (and its WebSocket) here. Loopback by default: another address exposes
+    /// the data, without authentication, to the network.
+    #[arg(long, value_name = "HOST:PORT", default_value = "127.0.0.1:8080", value_parser = socket_address)]
+    pub http: SocketAddr,
     /// Send every torque sample as one JSON datagram (PlotJuggler's UDP server) to HOST:PORT.
     #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
     pub udp: Option<SocketAddr>,

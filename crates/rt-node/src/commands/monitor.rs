@@ -7,6 +7,7 @@ use crate::monitor::{self, MonitorOptions};
 pub fn run(args: MonitorArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config.config)?;
     monitor::run(&MonitorOptions {
+        http: args.http,
         udp: args.udp,
         config,
     })

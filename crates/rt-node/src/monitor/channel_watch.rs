@@ -3,14 +3,15 @@
 //! figures. This is how the page names the channel behind CHANNEL_FAULT: the node's status word
 //! says only that a mapped channel is at fault.
 
-use emg_filter::{ChainBank, ChainConfig, FaultFlags, Row, MAX_BANK_CHANNELS};
+use emg_filter::{ChainBank, ChainConfig, FaultFlags, MAX_BANK_CHANNELS};
 
 use super::quality::{ChannelQuality, QualityFigures};
 use crate::messages::{EmgFrame, MAX_CHANNELS};
 
-/// A fault within this much EMG time still names its channel: the node's CHANNEL_FAULT lasts a
-/// tick, a person needs to see it.
-const RECENT_FAULT_S: f64 = 0.1;
+/// A fault within this much EMG time still names its channel. The chain holds a fault's flag
+/// for `faults.hold_s` itself (as the node's does); this covers the few milliseconds by which
+/// the EMG the monitor has filtered and the torque sample it shows can differ.
+const RECENT_FAULT_S: f64 = 0.02;
 
 /// The chains and statistics of the channels the stream carries.
 pub struct ChannelWatch {
@@ -79,10 +80,9 @@ impl ChannelWatch {
         stream.bank.process_rows(&rows[..n]);
         for (s, raw) in rows[..n].iter().enumerate() {
             let Some(out) = stream.bank.row(s) else { break };
-            for c in 0..channels {
-                let faults = out.faults[c];
-                stream.quality[c].add(raw[c], faults);
-                let since = &mut stream.since_fault[c];
+            let per_channel = stream.quality.iter_mut().zip(&mut stream.since_fault);
+            for ((quality, since), (&x, &faults)) in per_channel.zip(raw.iter().zip(out.faults)) {
+                quality.add(x, faults);
                 *since = if faults != FaultFlags::NONE {
                     Some(0)
                 } else {
@@ -131,7 +131,7 @@ impl ChannelWatch {
 }
 
 /// One sample of every carried channel into a bank row, as f64.
-fn fill_row(row: &mut Row<f64>, samples: &[f32]) {
+fn fill_row(row: &mut [f64; MAX_BANK_CHANNELS], samples: &[f32]) {
     for (x, &v) in row.iter_mut().zip(samples.iter().take(MAX_CHANNELS)) {
         *x = f64::from(v);
     }
@@ -140,6 +140,15 @@ fn fill_row(row: &mut Row<f64>, samples: &[f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// ±0.1 mV alternating: never flat, never saturated.
+    fn square(k: usize) -> f32 {
+        if k.is_multiple_of(2) {
+            1e-4
+        } else {
+            -1e-4
+        }
+    }
 
     fn frame(seq: u64, value: impl Fn(usize) -> f32) -> EmgFrame {
         let mut f = EmgFrame {
@@ -152,7 +161,15 @@ mod tests {
         };
         for s in 0..2 {
             f.set_sample(s, 0, value(seq as usize * 2 + s));
-            f.set_sample(s, 1, 1e-4 * if (seq as usize * 2 + s) % 2 == 0 { 1.0 } else { -1.0 });
+            f.set_sample(
+                s,
+                1,
+                1e-4 * if (seq as usize * 2 + s).is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                },
+            );
         }
         f
     }
@@ -161,12 +178,12 @@ mod tests {
     fn a_non_finite_channel_is_named_and_a_clean_one_is_not() {
         let mut watch = ChannelWatch::new(ChainConfig::default());
         for seq in 0..100 {
-            watch.push(&frame(seq, |k| if k == 150 { f32::NAN } else { 1e-4 }));
+            watch.push(&frame(seq, |k| if k == 150 { f32::NAN } else { square(k) }));
         }
         assert_eq!(watch.recently_faulted(), vec![0]);
-        // 0.1 s of 2 kHz later the fault is no longer recent.
-        for seq in 100..200 {
-            watch.push(&frame(seq, |k| if k % 2 == 0 { 1e-4 } else { -1e-4 }));
+        // Past the chain's 0.2 s hold (sample 550) and the 20 ms after it, no longer recent.
+        for seq in 100..300 {
+            watch.push(&frame(seq, square));
         }
         assert_eq!(watch.recently_faulted(), Vec::<usize>::new());
         assert_eq!(watch.envelopes().len(), 2);

@@ -5,19 +5,28 @@
 //! Inside: the sources ([`subscription`]), the fan-out to the outputs ([`outputs`]), and one
 //! module per output.
 
+mod channel_watch;
+mod decimation;
 mod outputs;
+mod page_feed;
+mod quality;
 mod sample_json;
 mod subscription;
 mod udp;
+mod web_server;
 
 use std::net::SocketAddr;
 
-use crate::config::Config;
+use anyhow::Context;
+
+use crate::config::{design, Config};
 use crate::shutdown;
 
 /// What to show and where.
 #[derive(Debug, Clone)]
 pub struct MonitorOptions {
+    /// Where the page is served.
+    pub http: SocketAddr,
     /// Where to send the UDP/JSON stream, if at all.
     pub udp: Option<SocketAddr>,
     /// Service names (and, for a file, the pipeline).
@@ -26,7 +35,37 @@ pub struct MonitorOptions {
 
 /// Runs the monitor until SIGINT/SIGTERM.
 pub fn run(options: &MonitorOptions) -> anyhow::Result<()> {
-    let mut outputs = outputs::Outputs::default();
+    let config = &options.config;
+    let settings = design::pipeline_settings(config)?;
+    let page = page_feed::PageFeed::new(
+        settings.chain,
+        settings.muscle_channel,
+        config.mvc.to_array(),
+        &config.services.torque,
+    );
+    // The servers' runtime: one worker thread, beside the source's thread.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .thread_name("monitor-servers")
+        .enable_all()
+        .build()
+        .context("cannot start the monitor's server threads")?;
+    warn_unless_loopback("--http", options.http);
+    let listener = runtime
+        .block_on(tokio::net::TcpListener::bind(options.http))
+        .with_context(|| format!("--http {}: cannot listen", options.http))?;
+    let page_address = listener.local_addr()?;
+    let (sender, hello) = page.subscription();
+    runtime.spawn(web_server::serve(
+        listener,
+        web_server::Feed { sender, hello },
+    ));
+    println!("monitor: page http://{page_address}/");
+
+    let mut outputs = outputs::Outputs {
+        page: Some(page),
+        ..outputs::Outputs::default()
+    };
     if let Some(target) = options.udp {
         warn_unless_loopback("--udp", target);
         outputs.udp = Some(udp::UdpStream::open(target)?);

@@ -129,7 +129,7 @@ impl PageFeed {
         // No client connected is no error: the message is simply not kept.
         let _ = self.sender.send(to_text(&self.point_json(&point)));
         self.points += 1;
-        if self.points % POINTS_PER_QUALITY == 0 {
+        if self.points.is_multiple_of(POINTS_PER_QUALITY) {
             let _ = self.sender.send(to_text(&self.quality_json()));
         }
     }

@@ -189,18 +189,26 @@ mod tests {
     fn a_pure_mains_tone_is_all_mains_and_its_rms_is_amplitude_over_root_two() {
         let mut q = ChannelQuality::new(RATE_HZ);
         // An offset must not count: the bins of a whole second are orthogonal to DC.
-        feed(&mut q, 1.0, |t| 0.3 + 1e-3 * (2.0 * std::f64::consts::PI * 60.0 * t).sin());
+        feed(&mut q, 1.0, |t| {
+            0.3 + 1e-3 * (2.0 * std::f64::consts::PI * 60.0 * t).sin()
+        });
         let f = q.figures();
         assert_eq!(f.mains_hz, Some(60.0));
-        // Float rounding over 2000 terms only.
-        assert!((f.mains_share.unwrap() - 1.0).abs() < 1e-9, "{f:?}");
-        assert!((f.rest_rms_v.unwrap() - 1e-3 / 2f64.sqrt()).abs() < 1e-12, "{f:?}");
+        // Rounding only: the offset is 300 times the tone, and the sums of squares and the
+        // resonator carry it, losing about 1e-9 of the share.
+        assert!((f.mains_share.unwrap() - 1.0).abs() < 1e-7, "{f:?}");
+        assert!(
+            (f.rest_rms_v.unwrap() - 1e-3 / 2f64.sqrt()).abs() < 1e-12,
+            "{f:?}"
+        );
     }
 
     #[test]
     fn a_tone_away_from_mains_has_no_mains_share() {
         let mut q = ChannelQuality::new(RATE_HZ);
-        feed(&mut q, 1.0, |t| (2.0 * std::f64::consts::PI * 137.0 * t).sin());
+        feed(&mut q, 1.0, |t| {
+            (2.0 * std::f64::consts::PI * 137.0 * t).sin()
+        });
         // Another whole-second bin is orthogonal: zero up to rounding.
         assert!(q.figures().mains_share.unwrap() < 1e-9, "{:?}", q.figures());
     }
@@ -208,9 +216,25 @@ mod tests {
     #[test]
     fn rest_rms_is_the_quietest_block_and_flat_time_counts_the_flag() {
         let mut q = ChannelQuality::new(RATE_HZ);
-        feed(&mut q, 0.5, |t| if (t * 1000.0) as u64 % 2 == 0 { 2e-3 } else { -2e-3 });
-        feed(&mut q, 0.25, |t| if (t * 1000.0) as u64 % 2 == 0 { 1e-5 } else { -1e-5 });
-        assert!((q.figures().rest_rms_v.unwrap() - 1e-5).abs() < 1e-9, "{:?}", q.figures());
+        feed(&mut q, 0.5, |t| {
+            if ((t * 1000.0) as u64).is_multiple_of(2) {
+                2e-3
+            } else {
+                -2e-3
+            }
+        });
+        feed(&mut q, 0.25, |t| {
+            if ((t * 1000.0) as u64).is_multiple_of(2) {
+                1e-5
+            } else {
+                -1e-5
+            }
+        });
+        assert!(
+            (q.figures().rest_rms_v.unwrap() - 1e-5).abs() < 1e-9,
+            "{:?}",
+            q.figures()
+        );
         for _ in 0..500 {
             q.add(0.0, FaultFlags::FLAT);
         }

@@ -29,6 +29,10 @@ const REQUEST_TIMEOUT: Duration = Duration::from_secs(5);
 pub const SEND_TIMEOUT: Duration = Duration::from_secs(2);
 /// Largest message accepted from a client; the page sends none.
 const MAX_CLIENT_MESSAGE: usize = 64 * 1024;
+/// The kernel's send buffer of a WebSocket client (Linux doubles it). Fixed rather than
+/// auto-tuned up to megabytes, so that a client that stops reading fills it within seconds and
+/// is dropped, instead of the kernel holding its backlog.
+const SEND_BUFFER_BYTES: libc::c_int = 64 * 1024;
 
 /// The feed's sender and its hello, shared by every connection.
 #[derive(Clone)]
@@ -50,7 +54,12 @@ pub async fn serve(listener: TcpListener, feed: Feed) {
             clients.fetch_sub(1, Ordering::Relaxed);
             let _ = tokio::time::timeout(
                 SEND_TIMEOUT,
-                respond(&mut stream, "503 Service Unavailable", "text/plain", "too many clients\n"),
+                respond(
+                    &mut stream,
+                    "503 Service Unavailable",
+                    "text/plain",
+                    "too many clients\n",
+                ),
             )
             .await;
             continue;
@@ -71,6 +80,7 @@ async fn serve_one(mut stream: TcpStream, feed: &Feed) {
         return;
     };
     if path == "/ws" {
+        limit_send_buffer(&stream);
         // tungstenite reads the request itself, from the start.
         stream_feed(stream, feed).await;
         return;
@@ -80,8 +90,15 @@ async fn serve_one(mut stream: TcpStream, feed: &Feed) {
         return;
     }
     let reply = match path.as_str() {
-        "/" | "/index.html" => respond(&mut stream, "200 OK", "text/html; charset=utf-8", PAGE_HTML),
-        "/monitor.js" => respond(&mut stream, "200 OK", "text/javascript; charset=utf-8", PAGE_JS),
+        "/" | "/index.html" => {
+            respond(&mut stream, "200 OK", "text/html; charset=utf-8", PAGE_HTML)
+        }
+        "/monitor.js" => respond(
+            &mut stream,
+            "200 OK",
+            "text/javascript; charset=utf-8",
+            PAGE_JS,
+        ),
         _ => respond(&mut stream, "404 Not Found", "text/plain", "not found\n"),
     };
     let _ = tokio::time::timeout(SEND_TIMEOUT, reply).await;
@@ -110,12 +127,29 @@ async fn peek_request(stream: &TcpStream) -> Option<(String, usize)> {
     }
 }
 
+fn limit_send_buffer(stream: &TcpStream) {
+    use std::os::fd::AsRawFd;
+    // SAFETY: setsockopt on a socket this process owns, with a c_int that outlives the call.
+    // A failure leaves the kernel's default: the broadcast's lag still drops the client.
+    unsafe {
+        libc::setsockopt(
+            stream.as_raw_fd(),
+            libc::SOL_SOCKET,
+            libc::SO_SNDBUF,
+            (&SEND_BUFFER_BYTES as *const libc::c_int).cast(),
+            core::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        );
+    }
+}
+
 async fn respond(stream: &mut TcpStream, status: &str, content_type: &str, body: &str) {
     let head = format!(
         "HTTP/1.1 {status}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
         body.len()
     );
-    if stream.write_all(head.as_bytes()).await.is_ok() && stream.write_all(body.as_bytes()).await.is_ok() {
+    if stream.write_all(head.as_bytes()).await.is_ok()
+        && stream.write_all(body.as_bytes()).await.is_ok()
+    {
         let _ = stream.shutdown().await;
     }
 }

@@ -5,6 +5,7 @@
 
 mod monitor_chain;
 mod offline_rows;
+pub mod page_client;
 mod taps;
 
 // Re-exported so every test says `support::X`; each test binary uses its own subset.
