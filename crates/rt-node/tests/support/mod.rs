@@ -7,6 +7,7 @@ mod monitor_chain;
 mod offline_rows;
 pub mod page_client;
 mod taps;
+pub mod webdriver;
 
 // Re-exported so every test says `support::X`; each test binary uses its own subset.
 #[allow(unused_imports)]

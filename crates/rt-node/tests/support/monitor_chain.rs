@@ -88,10 +88,13 @@ impl MonitorChain {
         })
     }
 
-    /// The tap's sample with sequence number `seq`, if it received one.
+    /// The tap's sample with sequence number `seq`, if it received one (the node runs once
+    /// per chain, so `seq` only grows).
     pub fn tapped(&self, seq: u64) -> Option<&TorqueSample> {
-        let first = self.tap.received.first()?.seq;
-        let k = usize::try_from(seq.checked_sub(first)?).ok()?;
-        self.tap.received.get(k).filter(|s| s.seq == seq)
+        let received = &self.tap.received;
+        received
+            .binary_search_by_key(&seq, |s| s.seq)
+            .ok()
+            .map(|k| &received[k])
     }
 }
