@@ -194,6 +194,9 @@ pub struct MonitorArgs {
     /// the data, without authentication, to the network.
     #[arg(long, value_name = "HOST:PORT", default_value = "127.0.0.1:8080", value_parser = socket_address)]
     pub http: SocketAddr,
+    /// Serve the Foxglove WebSocket protocol here (Foxglove, Lichtblick, PlotJuggler's plugin).
+    #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
+    pub foxglove: Option<SocketAddr>,
     /// Send every torque sample as one JSON datagram (PlotJuggler's UDP server) to HOST:PORT.
     #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
     pub udp: Option<SocketAddr>,

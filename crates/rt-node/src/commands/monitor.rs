@@ -8,6 +8,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config.config)?;
     monitor::run(&MonitorOptions {
         http: args.http,
+        foxglove: args.foxglove,
         udp: args.udp,
         config,
     })

@@ -7,6 +7,7 @@
 
 mod channel_watch;
 mod decimation;
+mod foxglove;
 mod outputs;
 mod page_feed;
 mod quality;
@@ -27,6 +28,8 @@ use crate::shutdown;
 pub struct MonitorOptions {
     /// Where the page is served.
     pub http: SocketAddr,
+    /// Where the Foxglove WebSocket server listens, if at all.
+    pub foxglove: Option<SocketAddr>,
     /// Where to send the UDP/JSON stream, if at all.
     pub udp: Option<SocketAddr>,
     /// Service names (and, for a file, the pipeline).
@@ -66,6 +69,16 @@ pub fn run(options: &MonitorOptions) -> anyhow::Result<()> {
         page: Some(page),
         ..outputs::Outputs::default()
     };
+    if let Some(address) = options.foxglove {
+        warn_unless_loopback("--foxglove", address);
+        let channels = foxglove::FoxgloveChannels::start(&runtime, address)?;
+        println!(
+            "monitor: foxglove ws://{}:{}",
+            address.ip(),
+            channels.port()
+        );
+        outputs.foxglove = Some(channels);
+    }
     if let Some(target) = options.udp {
         warn_unless_loopback("--udp", target);
         outputs.udp = Some(udp::UdpStream::open(target)?);

@@ -3,6 +3,8 @@
 
 use crate::messages::{EmgFrame, TorqueSample};
 
+use super::decimation::SAMPLES_PER_POINT;
+use super::foxglove::FoxgloveChannels;
 use super::page_feed::PageFeed;
 use super::udp::UdpStream;
 
@@ -11,6 +13,7 @@ use super::udp::UdpStream;
 pub struct Outputs {
     pub udp: Option<UdpStream>,
     pub page: Option<PageFeed>,
+    pub foxglove: Option<FoxgloveChannels>,
 }
 
 impl Outputs {
@@ -28,6 +31,16 @@ impl Outputs {
         }
         if let Some(page) = &mut self.page {
             page.torque(sample);
+        }
+        if let Some(foxglove) = &mut self.foxglove {
+            foxglove.torque(sample);
+            // The envelopes at the page's rate: they change far slower than 1 kHz.
+            if let (Some(page), true) = (
+                &self.page,
+                sample.seq.is_multiple_of(SAMPLES_PER_POINT as u64),
+            ) {
+                foxglove.envelopes(sample.seq, &page.envelopes());
+            }
         }
     }
 }

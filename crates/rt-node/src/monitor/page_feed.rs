@@ -118,6 +118,11 @@ impl PageFeed {
         (self.sender.clone(), self.hello.clone())
     }
 
+    /// The newest envelope of every channel, volts.
+    pub fn envelopes(&self) -> Vec<f64> {
+        self.watch.envelopes()
+    }
+
     pub fn emg(&mut self, frame: &EmgFrame) {
         self.watch.push(frame);
     }
@@ -147,7 +152,7 @@ impl PageFeed {
             status: s.status,
             status_any: point.status_any,
             activations: s.activation[..s.muscles_in_use()].to_vec(),
-            envelopes_v: self.watch.envelopes(),
+            envelopes_v: self.envelopes(),
             faulted_channels: self.watch.recently_faulted(),
         }
     }
