@@ -197,6 +197,19 @@ pub struct MonitorArgs {
     /// Serve the Foxglove WebSocket protocol here (Foxglove, Lichtblick, PlotJuggler's plugin).
     #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
     pub foxglove: Option<SocketAddr>,
+    /// Show this recording (any format `replay` reads) through `offline`'s pipeline instead of
+    /// the live services.
+    #[arg(long, value_name = "F")]
+    pub input: Option<PathBuf>,
+    /// Pace of `--input`, times real time: [0.001, 1000].
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        requires = "input",
+        value_parser = flag_range::REPLAY_SPEED.parser(),
+        allow_negative_numbers = true
+    )]
+    pub speed: f64,
     /// Send every torque sample as one JSON datagram (PlotJuggler's UDP server) to HOST:PORT.
     #[arg(long, value_name = "HOST:PORT", value_parser = socket_address)]
     pub udp: Option<SocketAddr>,

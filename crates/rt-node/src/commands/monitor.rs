@@ -10,6 +10,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<()> {
         http: args.http,
         foxglove: args.foxglove,
         udp: args.udp,
+        input: args.input.map(|path| (path, args.speed)),
         config,
     })
 }

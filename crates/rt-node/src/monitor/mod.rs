@@ -7,6 +7,7 @@
 
 mod channel_watch;
 mod decimation;
+mod file_source;
 mod foxglove;
 mod outputs;
 mod page_feed;
@@ -17,6 +18,7 @@ mod udp;
 mod web_server;
 
 use std::net::SocketAddr;
+use std::path::PathBuf;
 
 use anyhow::Context;
 
@@ -32,6 +34,8 @@ pub struct MonitorOptions {
     pub foxglove: Option<SocketAddr>,
     /// Where to send the UDP/JSON stream, if at all.
     pub udp: Option<SocketAddr>,
+    /// A recording to show instead of the live services, and its pace (× real time).
+    pub input: Option<(PathBuf, f64)>,
     /// Service names (and, for a file, the pipeline).
     pub config: Config,
 }
@@ -84,11 +88,14 @@ pub fn run(options: &MonitorOptions) -> anyhow::Result<()> {
         outputs.udp = Some(udp::UdpStream::open(target)?);
         println!("monitor: UDP/JSON samples to {target}");
     }
-    let source = subscription::LiveSubscription::open(&options.config.services)?;
     shutdown::install()?;
+    if let Some((path, speed)) = &options.input {
+        return file_source::play(path, config, *speed, &mut outputs);
+    }
+    let source = subscription::LiveSubscription::open(&config.services)?;
     println!(
         "monitor: subscribed to {} and {}",
-        options.config.services.torque, options.config.services.emg
+        config.services.torque, config.services.emg
     );
     source.run(&mut outputs);
     Ok(())
