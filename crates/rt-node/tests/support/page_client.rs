@@ -25,7 +25,11 @@ pub fn http_get(address: &str, path: &str) -> (String, String) {
 
 /// A connected WebSocket of the page.
 pub fn connect(address: &str) -> WebSocket<TcpStream> {
-    let stream = TcpStream::connect(address).expect("connect");
+    handshake(address, TcpStream::connect(address).expect("connect"))
+}
+
+/// The page's WebSocket over a connected `stream`, reads timing out after 5 s.
+fn handshake(address: &str, stream: TcpStream) -> WebSocket<TcpStream> {
     stream
         .set_read_timeout(Some(Duration::from_secs(5)))
         .unwrap();
@@ -69,12 +73,7 @@ pub fn connect_with_small_receive_buffer(address: &str) -> WebSocket<TcpStream> 
         assert_eq!(rc, 0, "connect: {}", std::io::Error::last_os_error());
         TcpStream::from_raw_fd(fd)
     };
-    stream
-        .set_read_timeout(Some(Duration::from_secs(5)))
-        .unwrap();
-    let (socket, _) =
-        tungstenite::client(format!("ws://{address}/ws"), stream).expect("WebSocket handshake");
-    socket
+    handshake(address, stream)
 }
 
 /// Reads JSON messages for `duration` (or until the server closes); returns them.
