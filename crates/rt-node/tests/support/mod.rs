@@ -4,10 +4,15 @@
 #![allow(dead_code)] // each test binary uses its own subset
 
 pub mod live_feed;
+mod monitor_chain;
 mod offline_rows;
+pub mod page_client;
 mod taps;
+pub mod webdriver;
 
 // Re-exported so every test says `support::X`; each test binary uses its own subset.
+#[allow(unused_imports)]
+pub use monitor_chain::{demo_recording, MonitorChain};
 #[allow(unused_imports)]
 pub use offline_rows::{compare, read_offline_csv, stream_tick, Comparison, OfflineRow};
 #[allow(unused_imports)]
