@@ -37,16 +37,24 @@ fn short_run_reports_every_figure_and_leaves_nothing_behind() {
     let _ = std::fs::remove_file(&json_path);
     let results: BenchResults = serde_json::from_str(&text).expect("results parse");
 
-    // Main row and the four scaling rows, idle only (no --load).
-    assert_eq!(results.results.len(), 5, "{stdout}");
+    // Main row, its twin with the monitor attached, and the four scaling rows, idle only
+    // (no --load).
+    assert_eq!(results.results.len(), 6, "{stdout}");
+    assert!(results.results[1].scenario.with_monitor, "{stdout}");
     assert_eq!(results.missing_figures(), Vec::<String>::new());
     let main = &results.results[0];
-    for name in ["compute_ns", "lateness_ns"] {
-        let q = main.node.quantiles[name];
-        assert!(q.count > 0 && q.is_finite(), "node {name}: {q:?}");
+    for row in &results.results[..2] {
+        for name in ["compute_ns", "lateness_ns"] {
+            let q = row.node.quantiles[name];
+            assert!(
+                q.count > 0 && q.is_finite(),
+                "{}: node {name}: {q:?}",
+                row.scenario.label
+            );
+        }
     }
     assert_eq!(
-        results.results[4].subscribers.len(),
+        results.results[5].subscribers.len(),
         8,
         "the 8-subscriber row"
     );

@@ -25,10 +25,14 @@ pub struct Scenario {
     pub loaded: bool,
     /// Also measure plain IPC with the pinger (busy-poll and event wake-up).
     pub with_ping: bool,
+    /// With `rt-node monitor` attached (web page, Foxglove and UDP all on): the row to compare
+    /// with the main one, in the same run, for the monitor's cost to the node.
+    pub with_monitor: bool,
 }
 
 impl Scenario {
-    /// The main row (6 channels, 2 kHz, 1 subscriber, with IPC ping) and the scaling rows.
+    /// The main row (6 channels, 2 kHz, 1 subscriber, with IPC ping), the same with the monitor
+    /// attached, and the scaling rows.
     pub fn all(loaded: bool) -> Vec<Self> {
         let row = |channels, emg_rate_hz, subscribers, with_ping| Self {
             label: format!(
@@ -40,9 +44,16 @@ impl Scenario {
             subscribers,
             loaded,
             with_ping,
+            with_monitor: false,
+        };
+        let monitored = Self {
+            label: "6 ch, 2 kHz, 1 sub + monitor".to_owned(),
+            with_monitor: true,
+            ..row(6, 2000, 1, false)
         };
         vec![
             row(6, 2000, 1, true),
+            monitored,
             row(16, 2000, 1, false),
             row(6, 1000, 1, false),
             row(6, 4000, 1, false),
@@ -87,7 +98,7 @@ pub struct RunOptions {
     /// Also run every scenario with the CPU hog.
     pub load: bool,
     pub node: NodeKind,
-    /// Only the main row (no scaling rows).
+    /// Only the main row and its twin with the monitor (no scaling rows).
     pub main_only: bool,
 }
 
@@ -119,7 +130,8 @@ pub fn run_all(
         for loaded in modes {
             let mut scenarios = Scenario::all(loaded);
             if options.main_only {
-                scenarios.truncate(1);
+                // The main row and its twin with the monitor.
+                scenarios.truncate(2);
             }
             for scenario in scenarios {
                 let id = results.len();
@@ -221,6 +233,30 @@ fn run_scenario(
             )
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
+    // The monitor on the peers' core, all three of its outputs on: the page and Foxglove on
+    // ports the system picks, UDP into a socket held here (so that no datagram is refused).
+    let monitor = if scenario.with_monitor {
+        let udp_sink = std::net::UdpSocket::bind("127.0.0.1:0")
+            .map_err(|e| anyhow::anyhow!("cannot bind the monitor's UDP sink: {e}"))?;
+        let udp_target = udp_sink.local_addr()?.to_string();
+        let process = RoleProcess::spawn(
+            "monitor",
+            &args(&[
+                "monitor",
+                "--config",
+                &config_arg,
+                "--http",
+                "127.0.0.1:0",
+                "--foxglove",
+                "127.0.0.1:0",
+                "--udp",
+                &udp_target,
+            ]),
+        )?;
+        Some((process, udp_sink))
+    } else {
+        None
+    };
     let emg_source = RoleProcess::spawn(
         "emg source",
         &role(
@@ -267,6 +303,9 @@ fn run_scenario(
         .map(RoleProcess::finish)
         .collect::<anyhow::Result<Vec<_>>>()?;
     let baseline = baseline.finish()?;
+    if let Some((monitor, _udp_sink)) = monitor {
+        monitor.stop()?;
+    }
 
     // The IPC ping runs after the node has stopped. The busy-polling subscriber gets the
     // node's core, free now, and its pinger the other one (the hog's under --load): busy

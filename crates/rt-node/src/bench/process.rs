@@ -53,6 +53,22 @@ impl RoleProcess {
     }
 
     /// Sends SIGTERM, waits for the exit and returns the report the child printed.
+    /// Ends a process that reports nothing (the monitor): SIGTERM, and an error if it does not
+    /// exit in time or exits with a failure.
+    pub fn stop(mut self) -> anyhow::Result<()> {
+        match self.child.terminate(TERMINATE_GRACE)? {
+            Termination::Exited(status) if status.success() => Ok(()),
+            Termination::Exited(status) => {
+                let stderr = read_all(self.child.take_stderr());
+                anyhow::bail!("{} failed ({status}): {}", self.name, last_line(&stderr))
+            }
+            Termination::Killed => anyhow::bail!(
+                "{} did not exit within {TERMINATE_GRACE:?} of SIGTERM",
+                self.name
+            ),
+        }
+    }
+
     pub fn finish(mut self) -> anyhow::Result<ProcessReport> {
         let status = match self.child.terminate(TERMINATE_GRACE)? {
             Termination::Exited(status) => status,

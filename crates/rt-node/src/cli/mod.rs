@@ -243,7 +243,8 @@ pub struct BenchLatencyArgs {
     /// report) or `run` itself (once it prints the report line).
     #[arg(long, value_enum, default_value = "instrumented")]
     pub node: bench_roles::NodeKind,
-    /// Only the main row (6 channels, 2 kHz, 1 subscriber), no scaling rows.
+    /// Only the main row (6 channels, 2 kHz, 1 subscriber) and its twin with the monitor
+    /// attached, no scaling rows.
     #[arg(long)]
     pub main_only: bool,
     /// Also write every figure as JSON here.
