@@ -200,3 +200,36 @@ fn a_damaged_node_counter_gets_a_line_that_names_it() {
         "{line}"
     );
 }
+
+/// Issue 15 #22: SECURITY.md states the modes of the node's iceoryx2 files: its services'
+/// shared-memory segments 0600, the node counter 0666 (iceoryx2's design, documented there with
+/// what a deployment should do). Measured on a running node, so that the document cannot
+/// drift from what iceoryx2 does.
+#[test]
+fn the_file_modes_security_md_states_are_those_of_a_running_node() {
+    support::watchdog(120);
+    let _serial = support::serial();
+    let mut env = TestEnv::new("file_modes");
+    let iox = PrivateIceoryx2::new(&env, env.path("iox2-root"));
+    make_dir(&iox.root, 0o700);
+    let run = run_starts(&mut env, &iox);
+    let mode = |path: &Path| fs::metadata(path).unwrap().permissions().mode() & 0o777;
+    let counters = iox.shm_files(".global_mgmt");
+    assert_eq!(counters.len(), 1, "{counters:?}");
+    assert_eq!(mode(&counters[0]), 0o666, "{}", counters[0].display());
+    let segments: Vec<PathBuf> = iox
+        .shm_files("")
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".global_mgmt"))
+        .collect();
+    assert!(!segments.is_empty(), "the node's services have segments");
+    for segment in &segments {
+        assert_eq!(mode(segment), 0o600, "{}", segment.display());
+    }
+    stop(run);
+    let security = include_str!("../../../SECURITY.md");
+    assert!(
+        security.contains("`/dev/shm` 0600") && security.contains("node counter segment is 0666"),
+        "SECURITY.md states both modes"
+    );
+}
