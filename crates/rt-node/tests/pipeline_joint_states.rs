@@ -247,3 +247,28 @@ fn offline_of_a_csv_with_an_impossible_angle_has_no_valid_row_there() {
     assert!(in_stretch >= 199, "{in_stretch} rows in the stretch");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The EMG's own stamps must be on the receiver's clock too: frames stamped an hour after
+/// they arrive (another clock) are CLOCK_SKEW, even with joint states on the same wrong clock.
+#[test]
+fn emg_stamped_in_the_future_is_a_clock_skew() {
+    const AHEAD_NS: u64 = 3_600_000_000_000;
+    let mut p = pipeline();
+    let mut last = TorqueSample::default();
+    for tick in 0..WARM {
+        let (mut frame, mut joint) = tick_inputs(tick);
+        let arrival_ns = frame.t_ns;
+        frame.t_ns += AHEAD_NS;
+        joint.t_ns += AHEAD_NS;
+        p.push_joint_state(&joint, arrival_ns);
+        p.push_frame(&frame, arrival_ns, |_| {});
+        p.sample_at(p.latest(), arrival_ns, &mut last);
+        assert_eq!(
+            last.status & status::VALID,
+            0,
+            "tick {tick}: {:#x}",
+            last.status
+        );
+    }
+    assert_ne!(last.status & status::CLOCK_SKEW, 0, "{:#x}", last.status);
+}

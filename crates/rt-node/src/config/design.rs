@@ -316,6 +316,8 @@ pub fn live_node(config: &Config) -> anyhow::Result<(LiveNode, RtLoopConfig)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::messages::EmgFrame;
+    use crate::rt::TickHandler;
 
     fn layered(text: &str) -> anyhow::Result<Config> {
         Ok(Config::from_layers(&[(Path::new("layer.toml"), text)])?)
@@ -481,5 +483,46 @@ mod tests {
                 lock_memory: true
             }
         );
+    }
+
+    /// The live node of the defaults plus `layer`, as `run` builds it.
+    fn node_with(layer: &str) -> LiveNode {
+        LiveNode::new(&pipeline_settings(&layered(layer).unwrap()).unwrap()).unwrap()
+    }
+
+    fn frame_at(rate_hz: f32) -> EmgFrame {
+        EmgFrame {
+            sample_rate_hz: rate_hz,
+            n_channels: 6,
+            n_samples: 1,
+            ..EmgFrame::default()
+        }
+    }
+
+    #[test]
+    fn a_refused_rate_is_said_once_and_a_rate_that_carries_the_band_not_at_all() {
+        let mut node = node_with("[filter.bandpass]\nhigh_hz = 1200.0\n");
+        let mut watch = node.stream_rate_watch();
+        assert_eq!(watch.new_refusal(), None, "no frame yet");
+        node.on_emg_frame(&frame_at(4000.0));
+        assert_eq!(watch.new_refusal(), None);
+        node.on_emg_frame(&frame_at(2000.0));
+        let said = watch.new_refusal().expect("2 kHz is refused");
+        assert!(
+            said.contains("2000 Hz") && said.contains("1200 Hz"),
+            "{said}"
+        );
+        node.on_emg_frame(&frame_at(2000.0));
+        assert_eq!(watch.new_refusal(), None, "said once");
+        node.on_emg_frame(&frame_at(f32::NAN));
+        assert!(watch.new_refusal().unwrap().contains("NaN Hz"));
+    }
+
+    /// What no rate can carry is still refused at start-up.
+    #[test]
+    fn band_edges_that_do_not_increase_are_refused_at_start_up() {
+        let layer = "[filter.bandpass]\nlow_hz = 500.0\nhigh_hz = 400.0\n";
+        let settings = pipeline_settings(&layered(layer).unwrap()).unwrap();
+        assert!(LiveNode::new(&settings).is_err());
     }
 }

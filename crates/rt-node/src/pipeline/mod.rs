@@ -132,9 +132,6 @@ pub struct Pipeline {
     stream: Option<Stream>,
     joint_check: JointCheck,
     joints: JointHistory,
-    /// The newest frame's last sample is stamped later than its arrival by more than the clock
-    /// skew bound: the source's clock is not the receiver's (CLOCK_SKEW on its ticks).
-    emg_from_future: bool,
     /// Since when (the receiver's clock) the live loop has left EMG waiting at every tick, its
     /// budget used up: EMG_OVERFLOW once that lasts the EMG timeout.
     emg_backlog_since_ns: Option<u64>,
@@ -185,7 +182,6 @@ impl Pipeline {
             envelope: [0.0; MAX_CHANNELS],
             faults: [FaultFlags::NONE; MAX_CHANNELS],
             stream_fault: false,
-            emg_from_future: false,
             emg_backlog_since_ns: None,
             frames_lost: 0,
             frame_loss_arrival_ns: None,
@@ -234,8 +230,6 @@ impl Pipeline {
             return;
         }
         self.emg_arrival_ns = Some(arrival_ns);
-        self.emg_from_future = Self::last_sample_ns(frame, n_samples)
-            > u128::from(arrival_ns) + u128::from(self.limits.max_clock_skew_ns);
         if let Some(missing) = self.stream.map(|s| s.frames_missing_before(frame)) {
             if missing > 0 {
                 self.frames_lost += missing;
@@ -282,17 +276,6 @@ impl Pipeline {
                 on_tick(&tick);
             }
         }
-    }
-
-    /// The stamp of `frame`'s last sample, ns (wide: a hostile stamp and rate cannot overflow).
-    fn last_sample_ns(frame: &EmgFrame, n_samples: usize) -> u128 {
-        let span_s = (n_samples - 1) as f64 / f64::from(frame.sample_rate_hz);
-        let span_ns = if span_s.is_finite() {
-            span_s * 1e9
-        } else {
-            0.0
-        };
-        u128::from(frame.t_ns) + span_ns as u128
     }
 
     /// Starts a new stream when this frame does not continue the current one (see
@@ -346,14 +329,14 @@ impl Pipeline {
                 if j.fault {
                     bits |= status::ANGLE_FAULT;
                 }
-                if self.emg_from_future || self.is_skewed(j.delay_ns, completed.emg_t_ns) {
+                if self.is_skewed(Some(j.delay_ns), completed.emg_t_ns) {
                     bits |= status::CLOCK_SKEW;
                 }
                 j.state.angle_rad
             }
             None => {
                 bits |= status::ANGLE_STALE;
-                if self.emg_from_future {
+                if self.is_skewed(None, completed.emg_t_ns) {
                     bits |= status::CLOCK_SKEW;
                 }
                 0.0
@@ -397,15 +380,18 @@ impl Pipeline {
         out
     }
 
-    /// Whether a joint state that arrived `joint_delay_ns` after its stamp is on another clock
-    /// than the EMG frame just received, whose newest sample is stamped `emg_t_ns`: on one
-    /// clock both travel through the same queues, so their delays agree.
-    fn is_skewed(&self, joint_delay_ns: i128, emg_t_ns: u64) -> bool {
+    /// Whether the EMG sample stamped `emg_t_ns`, in the frame just received, is on another
+    /// clock than the receiver's (stamped after its arrival by more than the bound), or than a
+    /// joint state that arrived `joint_delay_ns` after its stamp: on one clock both travel
+    /// through the same queues, so their delays agree.
+    fn is_skewed(&self, joint_delay_ns: Option<i128>, emg_t_ns: u64) -> bool {
         let Some(arrival_ns) = self.emg_arrival_ns else {
             return false;
         };
+        let bound = i128::from(self.limits.max_clock_skew_ns);
         let emg_delay_ns = i128::from(arrival_ns) - i128::from(emg_t_ns);
-        (emg_delay_ns - joint_delay_ns).unsigned_abs() > u128::from(self.limits.max_clock_skew_ns)
+        emg_delay_ns < -bound
+            || joint_delay_ns.is_some_and(|joint| (emg_delay_ns - joint).abs() > bound)
     }
 
     /// Whether the newest completed tick is at or after `t_ns` (the live loop's tick time): the
